@@ -1,0 +1,57 @@
+"""`minimu-ahrs` command line: one module per sub-command, each with the same small contract.
+
+A command module defines NAME, HELP, `add_arguments(parser)` and `run(args) -> int` (the exit
+code). Exit codes: 0 ok, 1 runtime failure (board not found, link cannot open), 2 bad usage.
+Exceptions are mapped to exit codes here, in one place.
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import logging
+import sys
+
+# Sub-command modules, in the order `--help` lists them.
+COMMAND_MODULES = (
+    "serve",
+    "replay",
+)
+
+EXIT_OK, EXIT_FAILURE, EXIT_USAGE = 0, 1, 2
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="minimu-ahrs",
+        description="MAVLink attitude/heading reference unit for the Pololu MinIMU-9.")
+    parser.add_argument("-v", "--verbose", action="count", default=0, help="more log output (-vv for debug)")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name in COMMAND_MODULES:
+        module = importlib.import_module(f"{__name__}.{name}")
+        p = sub.add_parser(module.NAME, help=module.HELP, description=module.HELP)
+        module.add_arguments(p)
+        p.set_defaults(_run=module.run)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    logging.basicConfig(level=logging.WARNING - 10 * min(args.verbose + 1, 2),
+                        format="%(asctime)s %(levelname)s %(name)s: %(message)s")
+    if not getattr(args, "_run", None):
+        parser.print_help()
+        return EXIT_USAGE
+    try:
+        return int(args._run(args))
+    except KeyboardInterrupt:
+        return EXIT_OK
+    except Exception as err:  # the one place errors become exit codes
+        logging.getLogger("minimu-ahrs").error("%s", err)
+        if args.verbose > 1:
+            raise
+        return EXIT_FAILURE
+
+
+if __name__ == "__main__":
+    sys.exit(main())
