@@ -1,0 +1,1 @@
+"""Chip drivers for the MinIMU-9 family, and board detection (`minimu9`)."""

@@ -1,0 +1,71 @@
+"""`minimu-ahrs replay`: run a recorded CSV through a filter and write the orientation (issue 5).
+
+    minimu-ahrs replay --input IN.csv --output OUT.csv [--filter NAME] [--set KEY=VALUE ...]
+
+The formats are described in `ahrs.replay`. The output is written to a temporary file next to
+OUT.csv and renamed when the whole input was read, so a malformed input leaves no partial output.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import tempfile
+from pathlib import Path
+
+from ahrs.fusion.base import DEFAULT_FILTER, FILTER_NAMES, make_filter
+from ahrs.replay import replay
+
+NAME = "replay"
+HELP = "replay a recorded CSV (t,gx,gy,gz,ax,ay,az,mx,my,mz) through a filter into t,qw,qx,qy,qz"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--input", required=True, help="input CSV (use - for stdin)")
+    parser.add_argument("--output", required=True, help="output CSV (use - for stdout)")
+    parser.add_argument("--filter", default=DEFAULT_FILTER, choices=FILTER_NAMES,
+                        help=f"orientation filter (default {DEFAULT_FILTER})")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                        help="override one filter setting (float, int or true/false); repeatable")
+
+
+def _parse_settings(pairs: list[str]) -> dict[str, object]:
+    settings: dict[str, object] = {}
+    for pair in pairs:
+        key, sep, text = pair.partition("=")
+        if not sep or not key:
+            raise ValueError(f"--set expects KEY=VALUE, got {pair!r}")
+        low = text.strip().lower()
+        if low in ("true", "false"):
+            settings[key.strip()] = low == "true"
+        else:
+            try:
+                settings[key.strip()] = int(text)
+            except ValueError:
+                settings[key.strip()] = float(text)
+    return settings
+
+
+def run(args: argparse.Namespace) -> int:
+    filt = make_filter(args.filter, **_parse_settings(args.set))
+    import sys
+    if args.input == "-":
+        source, source_name = sys.stdin, "<stdin>"
+    else:
+        source, source_name = open(args.input, encoding="utf-8", newline=""), args.input
+    try:
+        if args.output == "-":
+            replay(filt, source, sys.stdout, source_name)
+            return 0
+        out_path = Path(args.output)
+        fd, tmp = tempfile.mkstemp(prefix=out_path.name + ".", suffix=".tmp", dir=out_path.parent or ".")
+        try:
+            with os.fdopen(fd, "w", encoding="utf-8", newline="") as sink:
+                replay(filt, source, sink, source_name)
+            os.replace(tmp, out_path)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+    finally:
+        if source is not sys.stdin:
+            source.close()
+    return 0
