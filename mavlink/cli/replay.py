@@ -69,3 +69,22 @@ def run(args: argparse.Namespace) -> int:
         if source is not sys.stdin:
             source.close()
     return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Stand-alone entry, `python -m mavlink.cli.replay ...`: the same command without the others."""
+    import logging
+    import sys
+    parser = argparse.ArgumentParser(prog="minimu-ahrs replay", description=HELP)
+    add_arguments(parser)
+    args = parser.parse_args(argv)
+    try:
+        return run(args)
+    except Exception as err:  # same mapping as mavlink.cli.main: message, exit status 1
+        logging.getLogger("minimu-ahrs").error("%s", err)
+        print(f"minimu-ahrs replay: error: {err}", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
