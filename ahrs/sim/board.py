@@ -21,7 +21,7 @@ class SimBoard:
             raise ValueError(f"unknown simulated board {version!r}; choose one of {', '.join(VERSIONS)}")
         self.clock = clock
         self.version = version
-        self.world = World(motion or demo_motion(), errors, seed)
+        self.world = World(motion or demo_motion(), errors, seed, epoch_s=clock.now_s())
         self.gyro = SimL3G4200D(clock, self.world)
         self.accel = SimLsm303DlmAccel(clock, self.world)
         self.mag = SimLsm303DlmMag(clock, self.world)

@@ -28,8 +28,10 @@ class World:
     """Truth and error-model sensor values at any time; seeded noise per draw."""
 
     def __init__(self, motion: Motion, errors: ErrorModel | None = None, seed: int = 0,
-                 field_ned_gauss: Vec3 = DEFAULT_FIELD_NED_GAUSS, temperature_c: float = 25.0):
+                 field_ned_gauss: Vec3 = DEFAULT_FIELD_NED_GAUSS, temperature_c: float = 25.0,
+                 epoch_s: float = 0.0):
         self.motion = motion
+        self.epoch_s = epoch_s          # clock time at which the motion starts
         self.errors = errors or ErrorModel.ideal()
         self.field_ned_gauss = field_ned_gauss
         self.temperature_c = temperature_c
@@ -38,7 +40,8 @@ class World:
         self._walk_t_s = 0.0
 
     def truth(self, t_s: float) -> MotionState:
-        return self.motion.at(t_s)
+        """The truth at clock time `t_s`."""
+        return self.motion.at(t_s - self.epoch_s)
 
     def _noise(self, sigma: float) -> Vec3:
         if sigma == 0.0:

@@ -1,0 +1,88 @@
+"""The sample path: read the board when it has data, apply calibration, run the filter.
+
+It owns the board, the filter and the calibration models (one writer, STYLE §4.8). A sensor
+that fails a read is marked unhealthy and the others carry on.
+"""
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+
+from ahrs.calibration.models import SensorModels
+from ahrs.errors import BusError
+from ahrs.fusion.base import OrientationFilter
+from ahrs.types import AccelSample, GyroSample, MagSample, Vec3
+
+log = logging.getLogger(__name__)
+SENSORS = ("gyro", "accel", "mag")
+
+
+@dataclass
+class Latest:
+    """The newest calibrated values (sensor frame) and the raw samples they came from."""
+    gyro: GyroSample | None = None
+    accel: AccelSample | None = None
+    mag: MagSample | None = None
+    gyro_rad_s: Vec3 = (0.0, 0.0, 0.0)
+    accel_m_s2: Vec3 = (0.0, 0.0, 0.0)
+    mag_gauss: Vec3 = (0.0, 0.0, 0.0)
+    healthy: set[str] = field(default_factory=lambda: set(SENSORS))
+    errors: dict[str, str] = field(default_factory=dict)
+    samples: int = 0
+    t_s: float = 0.0
+
+
+class Sampler:
+    def __init__(self, board, filt: OrientationFilter, models: SensorModels | None = None):
+        self.board = board
+        self.filter = filt
+        self.models = models or SensorModels()
+        self.latest = Latest()
+        self.listeners: list = []        # called with each GyroSample/AccelSample/MagSample read
+        rates = board.rates_hz
+        self.period_s = 1.0 / max(rates["gyro"], 1.0)
+
+    def _read(self, name: str, fn):
+        try:
+            value = fn()
+        except BusError as err:
+            if name in self.latest.healthy:
+                log.warning("%s read failed: %s", name, err)
+            self.latest.healthy.discard(name)
+            self.latest.errors[name] = str(err)
+            return None
+        if name not in self.latest.healthy:
+            log.info("%s is answering again", name)
+            self.latest.healthy.add(name)
+            self.latest.errors.pop(name, None)
+        return value
+
+    def poll(self) -> int:
+        """Read what the sensors have now; returns the number of gyro samples fused."""
+        gyros = self._read("gyro", self.board.read_gyro) or []
+        accel = self._read("accel", self.board.read_accel)
+        mag = self._read("mag", self.board.read_mag)
+        latest, models = self.latest, self.models
+        a_cal = m_cal = None
+        if accel is not None:
+            latest.accel = accel
+            a_cal = latest.accel_m_s2 = models.accel.apply(accel.accel_m_s2)
+        if mag is not None and mag.valid:
+            latest.mag = mag
+            m_cal = latest.mag_gauss = models.mag.apply(mag.field_gauss)
+        for listener in self.listeners:
+            for s in (*gyros, accel, mag):
+                if s is not None:
+                    listener(s)
+        if not gyros:
+            if a_cal is not None or m_cal is not None:
+                self.filter.update(accel.t_s if accel else mag.t_s, None, a_cal, m_cal)  # type: ignore
+            return 0
+        last = len(gyros) - 1
+        for i, g in enumerate(gyros):
+            w = models.gyro.apply(g.rate_rad_s)
+            # Accelerometer and magnetometer values go with the newest gyro sample.
+            self.filter.update(g.t_s, w, a_cal if i == last else None, m_cal if i == last else None)
+            latest.gyro, latest.gyro_rad_s, latest.t_s = g, w, g.t_s
+        latest.samples += len(gyros)
+        return len(gyros)
