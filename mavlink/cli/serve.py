@@ -7,12 +7,10 @@ import signal
 import threading
 
 from ahrs.clock import MonotonicClock
-from ahrs.fusion import make_filter
 from params.registry import Registry
 
 from ..links import open_link, parse_link
-from ..sampler import Sampler
-from ..service import Service
+from ..unit import UnitOptions, build_unit
 
 NAME = "serve"
 HELP = "run the AHRS service and stream MAVLink to ground stations"
@@ -49,7 +47,7 @@ def run(args: argparse.Namespace) -> int:
     log.info("board %s on %s: gyro %s, accel %s, mag %s", board.info.version, args.imu,
              board.info.gyro, board.info.accel, board.info.mag)
     links = [open_link(spec, clock) for spec in specs]
-    service = Service(Sampler(board, make_filter()), clock, registry, links)
+    service = build_unit(board, clock, links, registry, UnitOptions())
     stop = threading.Event()
     signal.signal(signal.SIGTERM, lambda *_: stop.set())
     log.warning("serving %s on %s", args.imu, ", ".join(str(link) for link in links))

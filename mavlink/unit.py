@@ -1,0 +1,31 @@
+"""The composition root: builds a complete unit (sampler, service, protocols) from its parts.
+
+`serve` and the tests both build units here, so a protocol installed in `build_unit` is live
+everywhere. Each protocol module exposes `install(service, ...)` and registers its handlers.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ahrs.clock import Clock
+from ahrs.fusion import make_filter
+from params.registry import Registry
+
+from .links import Link
+from .sampler import Sampler
+from .service import Service
+
+
+@dataclass
+class UnitOptions:
+    """Choices made on the command line (not parameters)."""
+    state_dir: str | None = None          # where parameters are persisted; None = in memory only
+
+
+def build_unit(board, clock: Clock, links: list[Link], registry: Registry | None = None,
+               options: UnitOptions | None = None) -> Service:
+    options = options or UnitOptions()
+    registry = registry or Registry()
+    sampler = Sampler(board, make_filter())
+    service = Service(sampler, clock, registry, links)
+    return service
