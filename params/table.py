@@ -49,6 +49,8 @@ TABLE: tuple[ParamSpec, ...] = (
     ParamSpec("SYSID_THISMAV", I, 1, 1, 255, "", "MAVLink system id of this unit", reboot=True),
     ParamSpec("MAV_COMPID", I, 1, 1, 255, "", "MAVLink component id (1 standalone, 200 beside an FC)",
               reboot=True),
+    ParamSpec("MAV_PROFILE", I, 0, 0, 2, "", "identity: 0 standalone vehicle (GENERIC), 1 peripheral "
+              "beside a flight controller (INVALID), 2 PX4-compatible (MAVSDK calibration)", reboot=True),
     ParamSpec("SR_ATTITUDE", F, 25, 0, 200, "Hz", "ATTITUDE rate (0 = off)"),
     ParamSpec("SR_ATT_QUAT", F, 0, 0, 200, "Hz", "ATTITUDE_QUATERNION rate (0 = off)"),
     ParamSpec("SR_SCALED_IMU", F, 10, 0, 200, "Hz", "SCALED_IMU rate (0 = off)"),

@@ -32,7 +32,12 @@ def _quaternion(**settings: Any) -> OrientationFilter:
     return QuaternionFilter(QuaternionSettings(**settings))
 
 
-_FACTORIES = {"quaternion": _quaternion}
+def _paper(**settings: Any) -> OrientationFilter:
+    from .paper import PaperFilter, PaperSettings
+    return PaperFilter(PaperSettings(**settings))
+
+
+_FACTORIES = {"quaternion": _quaternion, "paper": _paper}
 FILTER_NAMES: tuple[str, ...] = tuple(_FACTORIES)
 DEFAULT_FILTER = "quaternion"
 

@@ -1,116 +1,476 @@
-"""The default filter: a quaternion complementary filter with online gyro-bias estimation.
+"""The default filter: a quaternion filter in the manner of VQF, with bias and disturbance handling.
 
-First version (Mahony-style explicit complementary filter: Mahony, Hamel, Pflimlin 2008):
-gyro integration, accelerometer correction of inclination, magnetometer correction of heading
-only (the field's horizontal part, so a disturbed field cannot tilt the attitude).
+Algorithm (after Laidig & Seel, "VQF: Highly accurate IMU orientation estimation with bias
+estimation and magnetic disturbance rejection", Information Fusion 91, 2023; re-implemented here,
+simplified where noted). The orientation is split in three parts,
+
+    q_ned_sensor = q_heading(δ) ⊗ q_incl ⊗ q_gyro
+
+- `q_gyro`: strapdown integration of the bias-corrected gyro (the quasi-inertial frame I);
+- `q_incl`: inclination correction. The specific force is rotated into I and low-passed there
+  (second-order Butterworth, time constant `tau_accel_s`): in I the gravity direction only moves
+  as slowly as the gyro drifts, so the low-pass removes linear acceleration (tapping, vibration,
+  translation) without lagging the attitude. `q_incl` then turns the low-passed vector onto
+  "down" exactly, every accelerometer sample;
+- `q_heading(δ)`: a rotation about NED down only, so the magnetometer sets heading and never
+  tilts the attitude. δ follows the field's horizontal direction with time constant
+  `tau_mag_s`. A field whose norm or dip departs from the learned reference is rejected
+  (gyro-only heading) for up to `mag_reject_max_s`; a new, consistent field is accepted after
+  `mag_new_s` of rotation (VQF §4.4).
+
+Gyro bias (simplification of VQF's Kalman filter): at rest (gyro and accelerometer close to their
+low-passed values for `rest_min_s`) the bias follows the low-passed gyro; in motion it integrates
+the corrections (inclination from the accelerometer, heading from an undisturbed magnetometer),
+mapped back into the sensor frame, with time constant `tau_bias_s` (Mahony et al. 2008's integral
+term). It is clipped to `bias_max_rad_s`.
+
+Start: the first accelerometer sample sets the inclination and the first magnetometer sample the
+heading; both are then averaged (growing window) until their time constants are reached, so the
+filter starts clean from rest. The state is relative to magnetic north; `declination.py` turns it
+into true north. Plain floats and inlined algebra: this runs per sample in CPython.
 """
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
 
-from .. import quat
-from ..types import Estimate, Vec3
+from ..types import Estimate, Quat, Vec3
 
-GRAVITY_M_S2 = 9.80665
+SQRT2 = math.sqrt(2.0)
+TWO_PI = 2.0 * math.pi
+DT_REL_TOL = 1e-3          # coefficients are recomputed when the sample period changes by more
 
 
 @dataclass(frozen=True)
 class QuaternionSettings:
-    kp_accel: float = 1.0          # 1/s, inclination correction gain
-    kp_mag: float = 0.5            # 1/s, heading correction gain
-    ki_bias: float = 0.02          # 1/s², gyro-bias integral gain
-    max_dt_s: float = 0.1          # longer gaps are clamped (and flagged)
+    """Settings of the default filter (defaults: one fixed set for every recording)."""
+
+    tau_accel_s: float = 3.0              # accelerometer low-pass in the quasi-inertial frame
+    tau_mag_s: float = 9.0                # heading correction time constant
+    tau_bias_s: float = 150.0             # motion bias estimation from inclination (0 = off)
+    tau_bias_mag_s: float = 0.0           # ... and from heading corrections (0 = off)
+    bias_max_rad_s: float = math.radians(2.0)
+    rest_tau_s: float = 0.5               # low-pass used by the rest detector
+    rest_min_s: float = 1.5               # quiet this long = at rest
+    rest_gyro_th_rad_s: float = math.radians(2.0)
+    rest_accel_th_m_s2: float = 0.5
+    rest_bias_tau_s: float = 10.0         # slowest bias update at rest (the first rest averages)
+    mag_rejection: bool = True            # reject magnetic disturbances (norm and dip test)
+    mag_norm_th: float = 0.1              # fraction of the reference norm
+    mag_dip_th_rad: float = math.radians(10.0)
+    mag_ref_tau_s: float = 20.0           # reference norm/dip learning
+    mag_current_tau_s: float = 0.05       # low-pass of the current norm/dip
+    mag_min_undisturbed_s: float = 0.5
+    mag_reject_max_s: float = 60.0        # longest gyro-only heading before accepting the field
+    mag_reject_factor: float = 2.0
+    mag_new_s: float = 20.0               # a new consistent field is accepted after this much motion
+    mag_new_first_s: float = 5.0          # ... or this, when no reference was learned yet
+    mag_new_min_rate_rad_s: float = math.radians(20.0)
+    max_dt_s: float = 0.1                 # longer gaps are clamped (and flagged)
+
+    def __post_init__(self):
+        for name in ("tau_accel_s", "tau_mag_s", "rest_tau_s", "mag_ref_tau_s", "max_dt_s"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name} must be > 0, got {getattr(self, name)!r}")
+        for name in ("tau_bias_s", "tau_bias_mag_s", "bias_max_rad_s", "rest_min_s", "rest_gyro_th_rad_s",
+                     "rest_accel_th_m_s2", "rest_bias_tau_s", "mag_norm_th", "mag_dip_th_rad",
+                     "mag_current_tau_s", "mag_min_undisturbed_s", "mag_reject_max_s", "mag_new_s",
+                     "mag_new_first_s", "mag_new_min_rate_rad_s"):
+            if not getattr(self, name) >= 0:
+                raise ValueError(f"{name} must be >= 0, got {getattr(self, name)!r}")
+        if not self.mag_reject_factor >= 1:
+            raise ValueError("mag_reject_factor must be >= 1")
+
+
+def butterworth2(tau_s: float, dt_s: float) -> tuple[float, float, float, float, float]:
+    """(b0, b1, b2, a1, a2) of a 2nd-order Butterworth low-pass, cut-off √2/(2π·tau) (as VQF)."""
+    fc_hz = SQRT2 / (TWO_PI * tau_s)
+    c = math.tan(math.pi * min(fc_hz * dt_s, 0.49))
+    d = c * c + SQRT2 * c + 1.0
+    b0 = c * c / d
+    return b0, 2.0 * b0, b0, 2.0 * (c * c - 1.0) / d, (1.0 - SQRT2 * c + c * c) / d
+
+
+def _gain(tau_s: float, dt_s: float) -> float:
+    """First-order low-pass gain 1 - exp(-dt/tau) (0 when tau <= 0 means "off")."""
+    return 1.0 - math.exp(-dt_s / tau_s) if tau_s > 0 else 1.0
 
 
 class QuaternionFilter:
+    """VQF-style default filter (see the module docstring); state in plain attributes."""
+
     name = "quaternion"
 
     def __init__(self, settings: QuaternionSettings | None = None):
         self.settings = settings or QuaternionSettings()
         self.reset()
 
+    # ---- state --------------------------------------------------------------------------------
     def reset(self) -> None:
-        self._q = quat.IDENTITY
-        self._bias = (0.0, 0.0, 0.0)
-        self._rate = (0.0, 0.0, 0.0)
-        self._t_s: float | None = None
+        self._qg: Quat = (1.0, 0.0, 0.0, 0.0)        # q_gyro: sensor -> quasi-inertial I
+        self._qa: Quat = (1.0, 0.0, 0.0, 0.0)        # q_incl: I -> E' (inclination corrected)
+        self._delta = 0.0                            # heading rotation about NED down, rad
+        self._cd, self._sd = 1.0, 0.0                # cos/sin(δ/2)
+        self._bias: Vec3 = (0.0, 0.0, 0.0)
+        self._rate: Vec3 = (0.0, 0.0, 0.0)
+        self._t_s = 0.0
+        self._t_gyro: float | None = None
+        self._t_acc: float | None = None
+        self._t_mag: float | None = None
+        self._dt_clamped = False
+        # accelerometer low-pass in I: growing-window mean until tau, then Butterworth (DF2T)
+        self._acc_n = 0
+        self._acc_init_s = 0.0
+        self._lp = (0.0, 0.0, 0.0)
+        self._lp_s1 = [0.0, 0.0, 0.0]
+        self._lp_s2 = [0.0, 0.0, 0.0]
+        self._acc_coef_dt = -1.0
+        self._acc_coef = (0.0, 0.0, 0.0, 0.0, 0.0)
         self._started = False
-        self._accel: Vec3 | None = None
-        self._mag: Vec3 | None = None
+        # rest detection
+        self._rg: Vec3 | None = None                 # low-passed gyro (raw)
+        self._ra: Vec3 | None = None                 # low-passed accel
+        self._rest_gyro_dev2 = math.inf
+        self._rest_acc_dev2 = math.inf
+        self._rest_t_s = 0.0
+        self._rest = False
+        self._rest_g_dt = -1.0
+        self._rest_g_k = 0.0
+        self._rest_a_dt = -1.0
+        self._rest_a_k = 0.0
+        # magnetometer
+        self._mag_n = 0
+        self._mag_coef_dt = -1.0
+        self._k_mag = 0.0
+        self._k_ref = 0.0
+        self._k_cur = 1.0
+        self._mag_cur_norm = 0.0
+        self._mag_cur_dip = 0.0
+        self._mag_ref_norm = 0.0
+        self._mag_ref_dip = 0.0
+        self._mag_cand_norm = -1.0
+        self._mag_cand_dip = 0.0
+        self._mag_cand_t_s = 0.0
+        self._mag_undist_t_s = 0.0
+        self._mag_reject_t_s = 0.0
+        self._mag_disturbed = False
+        self._mag_ignored = False
+        self._mag_seen = False
 
-    def _initialise(self, accel: Vec3, mag: Vec3 | None) -> None:
-        # Down is -accel (specific force points up at rest); north from the field's horizontal part.
-        d = _unit((-accel[0], -accel[1], -accel[2]))
-        if d is None:
-            return
-        m = mag if mag is not None else _any_perpendicular(d)
-        e = _unit(_cross(d, m))
-        if e is None:
-            e = _unit(_cross(d, _any_perpendicular(d)))
-        n = _cross(e, d)
-        # Rows of R_ned_sensor are the NED axes expressed in the sensor frame.
-        self._q = quat.from_matrix((n, e, d))
-        self._started = True
-
+    # ---- update -------------------------------------------------------------------------------
     def update(self, t_s: float, gyro_rad_s: Vec3 | None, accel_m_s2: Vec3 | None,
                mag: Vec3 | None) -> None:
-        if accel_m_s2 is not None:
-            self._accel = accel_m_s2
-        if mag is not None:
-            self._mag = mag
-        if not self._started:
-            if self._accel is not None:
-                self._initialise(self._accel, self._mag)
-            self._t_s = t_s
-            return
-        dt = 0.0 if self._t_s is None else t_s - self._t_s
-        dt = min(max(dt, 0.0), self.settings.max_dt_s)
         self._t_s = t_s
-        if gyro_rad_s is None or dt == 0.0:
-            return
-        s = self.settings
-        ex = ey = ez = 0.0
+        if gyro_rad_s is not None:
+            self._update_gyro(t_s, gyro_rad_s)
         if accel_m_s2 is not None:
-            a = _unit(accel_m_s2)
-            if a is not None:
-                # Predicted "up" in the sensor frame: R^T (0,0,-1).
-                up = quat.rotate(quat.conj(self._q), (0.0, 0.0, -1.0))
-                c = _cross(a, up)
-                ex, ey, ez = ex + s.kp_accel * c[0], ey + s.kp_accel * c[1], ez + s.kp_accel * c[2]
-        if mag is not None:
-            m_ned = quat.rotate(self._q, mag)
-            h = math.hypot(m_ned[0], m_ned[1])
-            if h > 0:
-                # Heading error about NED down, mapped back into the sensor frame.
-                err = math.atan2(m_ned[1], m_ned[0])          # field east component -> yaw error
-                down = quat.rotate(quat.conj(self._q), (0.0, 0.0, 1.0))
-                k = -s.kp_mag * err
-                ex, ey, ez = ex + k * down[0], ey + k * down[1], ez + k * down[2]
-        b = self._bias
-        b = (b[0] - s.ki_bias * ex * dt, b[1] - s.ki_bias * ey * dt, b[2] - s.ki_bias * ez * dt)
-        self._bias = b
-        w = (gyro_rad_s[0] - b[0], gyro_rad_s[1] - b[1], gyro_rad_s[2] - b[2])
-        self._rate = w
-        wc = (w[0] + ex, w[1] + ey, w[2] + ez)
-        dq = quat.from_axis_angle(wc, dt * math.sqrt(wc[0] ** 2 + wc[1] ** 2 + wc[2] ** 2))
-        self._q = quat.normalize(quat.mul(self._q, dq))
+            self._update_accel(t_s, accel_m_s2)
+        if mag is not None and self._started:
+            self._update_mag(t_s, mag)
+
+    def _dt(self, t_s: float, last: float | None) -> float:
+        if last is None:
+            return 0.0
+        dt = t_s - last
+        if dt > self.settings.max_dt_s:
+            self._dt_clamped = True
+            return self.settings.max_dt_s
+        return dt if dt > 0.0 else 0.0
+
+    def _update_gyro(self, t_s: float, g: Vec3) -> None:
+        dt = self._dt(t_s, self._t_gyro)
+        self._t_gyro = t_s
+        gx, gy, gz = g
+        # rest detector: gyro deviation from its own low-pass
+        rg = self._rg
+        if rg is None:
+            rg = self._rg = g
+        elif dt > 0.0:
+            if dt != self._rest_g_dt:
+                self._rest_g_dt = dt
+                self._rest_g_k = _gain(self.settings.rest_tau_s, dt)
+            k = self._rest_g_k
+            rg = self._rg = (rg[0] + k * (gx - rg[0]), rg[1] + k * (gy - rg[1]), rg[2] + k * (gz - rg[2]))
+            ex, ey, ez = gx - rg[0], gy - rg[1], gz - rg[2]
+            self._rest_gyro_dev2 = ex * ex + ey * ey + ez * ez
+        bx, by, bz = self._bias
+        wx, wy, wz = gx - bx, gy - by, gz - bz
+        self._rate = (wx, wy, wz)
+        if dt == 0.0:
+            return
+        self._rest_step(dt)
+        n2 = wx * wx + wy * wy + wz * wz
+        if n2 < 1e-30:
+            return
+        n = math.sqrt(n2)
+        half = 0.5 * n * dt
+        c = math.cos(half)
+        s = math.sin(half) / n
+        vx, vy, vz = wx * s, wy * s, wz * s
+        w, x, y, z = self._qg
+        w, x, y, z = (w * c - x * vx - y * vy - z * vz, w * vx + x * c + y * vz - z * vy,
+                      w * vy - x * vz + y * c + z * vx, w * vz + x * vy - y * vx + z * c)
+        r = 1.0 / math.sqrt(w * w + x * x + y * y + z * z)
+        self._qg = (w * r, x * r, y * r, z * r)
+
+    def _rest_step(self, dt: float) -> None:
+        """Rest detection (VQF §4.3) and the bias update at rest."""
+        s = self.settings
+        rg = self._rg
+        if (self._rest_gyro_dev2 < s.rest_gyro_th_rad_s ** 2 and self._rest_acc_dev2 < s.rest_accel_th_m_s2 ** 2
+                and abs(rg[0]) < s.bias_max_rad_s and abs(rg[1]) < s.bias_max_rad_s
+                and abs(rg[2]) < s.bias_max_rad_s):
+            self._rest_t_s += dt
+            if self._rest_t_s >= s.rest_min_s:
+                if not self._rest:
+                    self._rest = True
+                # growing-window mean, never slower than rest_bias_tau_s
+                span = self._rest_t_s
+                if s.rest_bias_tau_s > 0 and span > s.rest_bias_tau_s:
+                    span = s.rest_bias_tau_s
+                k = dt / span
+                b = self._bias
+                self._bias = (b[0] + k * (rg[0] - b[0]), b[1] + k * (rg[1] - b[1]), b[2] + k * (rg[2] - b[2]))
+        else:
+            self._rest_t_s = 0.0
+            self._rest = False
+
+    def _update_accel(self, t_s: float, a: Vec3) -> None:
+        s = self.settings
+        dt = self._dt(t_s, self._t_acc)
+        self._t_acc = t_s
+        ax, ay, az = a
+        # rest detector: accel deviation from its own low-pass
+        ra = self._ra
+        if ra is None:
+            self._ra = a
+        elif dt > 0.0:
+            if dt != self._rest_a_dt:
+                self._rest_a_dt = dt
+                self._rest_a_k = _gain(s.rest_tau_s, dt)
+            k = self._rest_a_k
+            ra = self._ra = (ra[0] + k * (ax - ra[0]), ra[1] + k * (ay - ra[1]), ra[2] + k * (az - ra[2]))
+            ex, ey, ez = ax - ra[0], ay - ra[1], az - ra[2]
+            self._rest_acc_dev2 = ex * ex + ey * ey + ez * ez
+        # specific force into the quasi-inertial frame I
+        w, x, y, z = self._qg
+        tx = 2.0 * (y * az - z * ay)
+        ty = 2.0 * (z * ax - x * az)
+        tz = 2.0 * (x * ay - y * ax)
+        ix = ax + w * tx + (y * tz - z * ty)
+        iy = ay + w * ty + (z * tx - x * tz)
+        iz = az + w * tz + (x * ty - y * tx)
+        # low-pass in I
+        if self._acc_init_s < s.tau_accel_s:
+            n = self._acc_n + 1
+            self._acc_n = n
+            self._acc_init_s += dt
+            lx, ly, lz = self._lp
+            k = 1.0 / n
+            lx, ly, lz = lx + k * (ix - lx), ly + k * (iy - ly), lz + k * (iz - lz)
+            self._lp = (lx, ly, lz)
+            if self._acc_init_s >= s.tau_accel_s:
+                self._acc_coef_dt = -1.0
+                self._lp_s1 = None                  # steady state set below
+        else:
+            if abs(dt - self._acc_coef_dt) > DT_REL_TOL * self._acc_coef_dt:
+                self._acc_coef_dt = dt
+                self._acc_coef = butterworth2(s.tau_accel_s, dt)
+            b0, b1, b2, a1, a2 = self._acc_coef
+            s1, s2 = self._lp_s1, self._lp_s2
+            if s1 is None:
+                lx, ly, lz = self._lp
+                s1 = [(1.0 - b0) * lx, (1.0 - b0) * ly, (1.0 - b0) * lz]
+                s2 = [(b2 - a2) * lx, (b2 - a2) * ly, (b2 - a2) * lz]
+                self._lp_s1, self._lp_s2 = s1, s2
+            lx = b0 * ix + s1[0]
+            s1[0] = b1 * ix - a1 * lx + s2[0]
+            s2[0] = b2 * ix - a2 * lx
+            ly = b0 * iy + s1[1]
+            s1[1] = b1 * iy - a1 * ly + s2[1]
+            s2[1] = b2 * iy - a2 * ly
+            lz = b0 * iz + s1[2]
+            s1[2] = b1 * iz - a1 * lz + s2[2]
+            s2[2] = b2 * iz - a2 * lz
+            self._lp = (lx, ly, lz)
+        # into E' and normalise; specific force points up, i.e. -down
+        w, x, y, z = self._qa
+        tx = 2.0 * (y * lz - z * ly)
+        ty = 2.0 * (z * lx - x * lz)
+        tz = 2.0 * (x * ly - y * lx)
+        ex = lx + w * tx + (y * tz - z * ty)
+        ey = ly + w * ty + (z * tx - x * tz)
+        ez = lz + w * tz + (x * ty - y * tx)
+        n = math.sqrt(ex * ex + ey * ey + ez * ez)
+        if n == 0.0:
+            return
+        ex, ey, ez = ex / n, ey / n, ez / n
+        # the rotation taking (ex, ey, ez) onto (0, 0, -1): about (-ey, ex, 0), half-angle form
+        cw2 = 0.5 * (1.0 - ez)
+        if cw2 > 1e-12:
+            cw = math.sqrt(cw2)
+            cx, cy = -0.5 * ey / cw, 0.5 * ex / cw
+        else:
+            cw, cx, cy = 0.0, 1.0, 0.0
+        w, x, y, z = (cw * w - cx * x - cy * y, cw * x + cx * w + cy * z,
+                      cw * y - cx * z + cy * w, cw * z + cx * y - cy * x)
+        r = 1.0 / math.sqrt(w * w + x * x + y * y + z * z)
+        self._qa = (w * r, x * r, y * r, z * r)
+        if not self._started:
+            self._started = True
+            return
+        if s.tau_bias_s > 0 and not self._rest and self._acc_init_s >= s.tau_accel_s and dt > 0.0:
+            self._bias_step(2.0 * cx, 2.0 * cy, 0.0, 1.0 / s.tau_bias_s)
+
+    def _bias_step(self, cx: float, cy: float, cz: float, k: float) -> None:
+        """Integral bias update from a correction rotation vector (rad) in E' (Mahony-style)."""
+        s = self.settings
+        q = _mul(self._qa, self._qg)
+        w, x, y, z = q[0], -q[1], -q[2], -q[3]            # conj: E' -> sensor
+        tx = 2.0 * (y * cz - z * cy)
+        ty = 2.0 * (z * cx - x * cz)
+        tz = 2.0 * (x * cy - y * cx)
+        lim = s.bias_max_rad_s
+        bx, by, bz = self._bias
+        bx -= k * (cx + w * tx + (y * tz - z * ty))
+        by -= k * (cy + w * ty + (z * tx - x * tz))
+        bz -= k * (cz + w * tz + (x * ty - y * tx))
+        self._bias = (min(max(bx, -lim), lim), min(max(by, -lim), lim), min(max(bz, -lim), lim))
+
+    def _update_mag(self, t_s: float, m: Vec3) -> None:
+        s = self.settings
+        dt = self._dt(t_s, self._t_mag)
+        self._t_mag = t_s
+        mx, my, mz = m
+        norm = math.sqrt(mx * mx + my * my + mz * mz)
+        if norm == 0.0:
+            return
+        # field in E' (6D orientation)
+        w, x, y, z = _mul(self._qa, self._qg)
+        tx = 2.0 * (y * mz - z * my)
+        ty = 2.0 * (z * mx - x * mz)
+        tz = 2.0 * (x * my - y * mx)
+        ex = mx + w * tx + (y * tz - z * ty)
+        ey = my + w * ty + (z * tx - x * tz)
+        ez = mz + w * tz + (x * ty - y * tx)
+        dip = math.asin(max(-1.0, min(1.0, ez / norm)))
+        if dt > 0.0 and abs(dt - self._mag_coef_dt) > DT_REL_TOL * self._mag_coef_dt:
+            self._mag_coef_dt = dt
+            self._k_mag = _gain(s.tau_mag_s, dt)
+            self._k_ref = _gain(s.mag_ref_tau_s, dt)
+            self._k_cur = _gain(s.mag_current_tau_s, dt) if s.mag_current_tau_s > 0 else 1.0
+        k = self._k_mag
+        self._mag_ignored = False
+        if s.mag_rejection and dt > 0.0:
+            k = self._mag_disturbance(dt, norm, dip, k)
+        # heading disagreement: the field's horizontal direction in E' should be north (δ = -ψ)
+        dis = -math.atan2(ey, ex) - self._delta
+        if dis > math.pi:
+            dis -= TWO_PI
+        elif dis < -math.pi:
+            dis += TWO_PI
+        n = self._mag_n + 1
+        self._mag_n = n
+        if n * self._k_mag < 1.0:                # start: growing-window mean of the heading
+            k = 1.0 / n
+            init = True
+        else:
+            init = False
+        step = k * dis
+        d = self._delta + step
+        if d > math.pi:
+            d -= TWO_PI
+        elif d < -math.pi:
+            d += TWO_PI
+        self._delta = d
+        self._cd, self._sd = math.cos(0.5 * d), math.sin(0.5 * d)
+        if s.tau_bias_mag_s > 0 and not self._rest and not init and not self._mag_ignored and not self._mag_disturbed:
+            self._bias_step(0.0, 0.0, step, 1.0 / s.tau_bias_mag_s)
+
+    def _mag_disturbance(self, dt: float, norm: float, dip: float, k: float) -> float:
+        """Norm/dip test against a learned reference (VQF §4.4); returns the heading gain to use."""
+        s = self.settings
+        kc = self._k_cur
+        if self._mag_cand_norm < 0.0:               # first sample
+            self._mag_cur_norm, self._mag_cur_dip = norm, dip
+        else:
+            self._mag_cur_norm += kc * (norm - self._mag_cur_norm)
+            self._mag_cur_dip += kc * (dip - self._mag_cur_dip)
+        cn, cd = self._mag_cur_norm, self._mag_cur_dip
+        kr = self._k_ref
+        ref_n = self._mag_ref_norm
+        if ref_n > 0.0 and abs(cn - ref_n) < s.mag_norm_th * ref_n and abs(cd - self._mag_ref_dip) < s.mag_dip_th_rad:
+            self._mag_undist_t_s += dt
+            if self._mag_undist_t_s >= s.mag_min_undisturbed_s:
+                self._mag_disturbed = False
+                self._mag_ref_norm += kr * (cn - ref_n)
+                self._mag_ref_dip += kr * (cd - self._mag_ref_dip)
+        else:
+            self._mag_undist_t_s = 0.0
+            self._mag_disturbed = True
+        # a new field that stays consistent while the board turns becomes the reference
+        cand = self._mag_cand_norm
+        if cand > 0.0 and abs(cn - cand) < s.mag_norm_th * cand and abs(cd - self._mag_cand_dip) < s.mag_dip_th_rad:
+            rg = self._rg
+            if rg is not None and rg[0] * rg[0] + rg[1] * rg[1] + rg[2] * rg[2] >= s.mag_new_min_rate_rad_s ** 2:
+                self._mag_cand_t_s += dt
+            self._mag_cand_norm += kr * (cn - cand)
+            self._mag_cand_dip += kr * (cd - self._mag_cand_dip)
+            if self._mag_disturbed and (self._mag_cand_t_s >= s.mag_new_s or (
+                    self._mag_ref_norm == 0.0 and self._mag_cand_t_s >= s.mag_new_first_s)):
+                self._mag_ref_norm, self._mag_ref_dip = self._mag_cand_norm, self._mag_cand_dip
+                self._mag_disturbed = False
+                self._mag_undist_t_s = s.mag_min_undisturbed_s
+        else:
+            self._mag_cand_t_s = 0.0
+            self._mag_cand_norm, self._mag_cand_dip = cn, cd
+        if self._mag_disturbed:
+            if self._mag_reject_t_s <= s.mag_reject_max_s:
+                self._mag_reject_t_s += dt
+                self._mag_ignored = True
+                return 0.0
+            return k / s.mag_reject_factor
+        self._mag_reject_t_s = max(self._mag_reject_t_s - s.mag_reject_factor * dt, 0.0)
+        return k
+
+    # ---- output -------------------------------------------------------------------------------
+    def q_ned_sensor(self) -> Quat:
+        """q_heading(δ) ⊗ q_incl ⊗ q_gyro, relative to magnetic north (the hot path of replay)."""
+        aw, ax, ay, az = self._qa
+        bw, bx, by, bz = self._qg
+        w = aw * bw - ax * bx - ay * by - az * bz
+        x = aw * bx + ax * bw + ay * bz - az * by
+        y = aw * by - ax * bz + ay * bw + az * bx
+        z = aw * bz + ax * by - ay * bx + az * bw
+        c, s = self._cd, self._sd
+        return (c * w - s * z, c * x - s * y, c * y + s * x, c * z + s * w)
 
     def estimate(self) -> Estimate:
-        return Estimate(t_s=self._t_s or 0.0, q_ned_sensor=self._q, rate_rad_s=self._rate,
-                        converged=self._started)
+        return Estimate(t_s=self._t_s, q_ned_sensor=self.q_ned_sensor(), rate_rad_s=self._rate,
+                        converged=self._started and self._acc_init_s >= self.settings.tau_accel_s,
+                        accel_ignored=False, mag_ignored=self._mag_ignored)
+
+    @property
+    def bias_rad_s(self) -> Vec3:
+        """The current gyro bias estimate (sensor frame)."""
+        return self._bias
+
+    @property
+    def at_rest(self) -> bool:
+        return self._rest
+
+    @property
+    def mag_disturbed(self) -> bool:
+        return self._mag_disturbed
+
+    @property
+    def dt_clamped(self) -> bool:
+        """True once a sample gap longer than max_dt_s was clamped."""
+        return self._dt_clamped
 
 
-def _cross(a: Vec3, b: Vec3) -> Vec3:
-    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
-
-
-def _unit(v: Vec3) -> Vec3 | None:
-    n = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
-    if n == 0.0 or not math.isfinite(n):
-        return None
-    return (v[0] / n, v[1] / n, v[2] / n)
-
-
-def _any_perpendicular(d: Vec3) -> Vec3:
-    return (1.0, 0.0, 0.0) if abs(d[0]) < 0.9 else (0.0, 1.0, 0.0)
+def _mul(a: Quat, b: Quat) -> Quat:
+    aw, ax, ay, az = a
+    bw, bx, by, bz = b
+    return (aw * bw - ax * bx - ay * by - az * bz, aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx, aw * bz + ax * by - ay * bx + az * bw)
