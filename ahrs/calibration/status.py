@@ -86,3 +86,18 @@ def require_ok(status: FitStatus, message: str) -> None:
     """Raise `CalibrationFailed(status, message)` unless `status` is OK (used by `to_model`)."""
     if not status.ok:
         raise CalibrationFailed(status.value, message)
+
+
+class SessionState(str, Enum):
+    """Where a calibration session is (gyro, accel, level, flat-mag sessions)."""
+
+    IDLE = "idle"                    # not started, or reset
+    WAITING = "waiting"              # waiting for the user (pose confirmation)
+    COLLECTING = "collecting"        # feed samples
+    SUCCESS = "success"              # `result` holds an OK fit
+    FAILED = "failed"                # `result` (if any) and `failure` say why
+    CANCELLED = "cancelled"
+
+    @property
+    def done(self) -> bool:
+        return self in (SessionState.SUCCESS, SessionState.FAILED, SessionState.CANCELLED)

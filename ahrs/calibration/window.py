@@ -44,3 +44,47 @@ def window_stats(samples) -> WindowStats:
     dev = a - mean
     return WindowStats(tuple(float(v) for v in mean), tuple(float(v) for v in dev.std(axis=0)),
                        tuple(float(v) for v in np.abs(dev).max(axis=0)), int(len(a)))
+
+
+def vector_of(sample, field: str) -> Vec3:
+    """`sample.<field>` for a sample object (GyroSample, AccelSample, MagSample), else the 3-vector itself."""
+    v = getattr(sample, field, sample)
+    if len(v) != 3:
+        raise ValueError(f"expected a 3-vector or a sample with .{field}, got {sample!r}")
+    return (float(v[0]), float(v[1]), float(v[2]))
+
+
+class StillWindow:
+    """Collects a window of `n_samples` 3-vectors that is still (per-axis std and peak limits).
+
+    Feed `add(vector)`; it returns the (n, 3) array once the last `n_samples` are still, else
+    None. A window that is not still slides on (the oldest half is dropped) and `moved` turns
+    True, so a session can tell the user to hold still. Limits are in the vectors' units.
+    """
+
+    def __init__(self, n_samples: int, max_std: float, max_peak: float = float("inf")):
+        if n_samples < 2:
+            raise ValueError("a still window needs at least 2 samples")
+        self.n_samples, self.max_std, self.max_peak = int(n_samples), float(max_std), float(max_peak)
+        self._buf: list[Vec3] = []
+        self.moved = False
+
+    def reset(self) -> None:
+        self._buf.clear()
+        self.moved = False
+
+    @property
+    def fill(self) -> float:
+        """Fraction of the window collected (0..1)."""
+        return len(self._buf) / self.n_samples
+
+    def add(self, v: Vec3) -> np.ndarray | None:
+        self._buf.append(v)
+        if len(self._buf) < self.n_samples:
+            return None
+        st = window_stats(self._buf)
+        if st.still(self.max_std) and max(st.peak_dev) <= self.max_peak:
+            return np.array(self._buf)
+        self.moved = True
+        del self._buf[: self.n_samples // 2]
+        return None
