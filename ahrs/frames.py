@@ -53,3 +53,13 @@ def mounting(orientation: int) -> Quat:
 def body_attitude(q_ned_sensor: Quat, q_sensor_body: Quat) -> Quat:
     """q_ned_body = q_ned_sensor ⊗ q_sensor_body (vehicle FRD body into NED)."""
     return quat.mul(q_ned_sensor, q_sensor_body)
+
+
+def true_north(q_ned_sensor: Quat, declination_rad: float) -> Quat:
+    """q_ned_sensor relative to true north from one relative to magnetic north.
+
+    Declination is east positive (true heading = magnetic heading + declination, as MAG_DECL): the
+    result is a rotation by `declination_rad` about NED down applied on the earth side.
+    """
+    h = 0.5 * declination_rad
+    return quat.mul((math.cos(h), 0.0, 0.0, math.sin(h)), q_ned_sensor)

@@ -46,8 +46,8 @@ class QuaternionSettings:
     """Settings of the default filter (defaults: one fixed set for every recording)."""
 
     tau_accel_s: float = 3.0              # accelerometer low-pass in the quasi-inertial frame
-    tau_mag_s: float = 9.0                # heading correction time constant
-    tau_bias_s: float = 150.0             # motion bias estimation from inclination (0 = off)
+    tau_mag_s: float = 15.0               # heading correction time constant
+    tau_bias_s: float = 400.0             # motion bias estimation from inclination (0 = off)
     tau_bias_mag_s: float = 0.0           # ... and from heading corrections (0 = off)
     bias_max_rad_s: float = math.radians(2.0)
     rest_tau_s: float = 0.5               # low-pass used by the rest detector
@@ -66,6 +66,7 @@ class QuaternionSettings:
     mag_new_s: float = 20.0               # a new consistent field is accepted after this much motion
     mag_new_first_s: float = 5.0          # ... or this, when no reference was learned yet
     mag_new_min_rate_rad_s: float = math.radians(20.0)
+    mag_ref_at_rest: bool = True          # learn the first reference at rest too
     max_dt_s: float = 0.1                 # longer gaps are clamped (and flagged)
 
     def __post_init__(self):
@@ -133,6 +134,7 @@ class QuaternionFilter:
         self._rest_gyro_dev2 = math.inf
         self._rest_acc_dev2 = math.inf
         self._rest_t_s = 0.0
+        self._rest_total_s = 0.0
         self._rest = False
         self._rest_g_dt = -1.0
         self._rest_g_k = 0.0
@@ -224,8 +226,8 @@ class QuaternionFilter:
             if self._rest_t_s >= s.rest_min_s:
                 if not self._rest:
                     self._rest = True
-                # growing-window mean, never slower than rest_bias_tau_s
-                span = self._rest_t_s
+                # growing-window mean over all rest time seen, then never slower than rest_bias_tau_s
+                span = self._rest_total_s = self._rest_total_s + dt
                 if s.rest_bias_tau_s > 0 and span > s.rest_bias_tau_s:
                     span = s.rest_bias_tau_s
                 k = dt / span
@@ -412,7 +414,10 @@ class QuaternionFilter:
         cand = self._mag_cand_norm
         if cand > 0.0 and abs(cn - cand) < s.mag_norm_th * cand and abs(cd - self._mag_cand_dip) < s.mag_dip_th_rad:
             rg = self._rg
-            if rg is not None and rg[0] * rg[0] + rg[1] * rg[1] + rg[2] * rg[2] >= s.mag_new_min_rate_rad_s ** 2:
+            if (rg is not None and rg[0] * rg[0] + rg[1] * rg[1] + rg[2] * rg[2] >= s.mag_new_min_rate_rad_s ** 2) \
+                    or (self._rest and self._mag_ref_norm == 0.0 and s.mag_ref_at_rest):
+                # beyond VQF: the first reference may also come from a rest (where the heading
+                # starts from this same field anyway)
                 self._mag_cand_t_s += dt
             self._mag_cand_norm += kr * (cn - cand)
             self._mag_cand_dip += kr * (cd - self._mag_cand_dip)
