@@ -28,6 +28,7 @@ from .window import as_samples
 
 MIN_SAMPLES = 100
 MIN_COVERAGE = 0.6                    # of the 80 sections (ArduPilot needs a well-spread buffer too)
+PRECHECK_COVERAGE_SHARE = 1.0 / 3.0   # before the fit, on raw directions: a flat turn covers ~12 %
 FIELD_BOUNDS_GAUSS = (0.15, 0.95)     # ArduPilot's radius check: Earth's field is 0.25–0.85 gauss
 MAX_OFFSET_GAUSS = 1.8                # ArduPilot COMPASS_OFFS_MAX default 1800 mgauss
 DIAG_BOUNDS = (0.2, 5.0)              # ArduPilot fit_acceptable()
@@ -110,12 +111,15 @@ def fit_mag_ellipsoid(samples_gauss, expected_field_gauss: float | None = None,
     if n < min_samples:
         return MagFit(FitStatus.TOO_FEW_SAMPLES, f"{n} samples, need {min_samples}", n_samples=n)
     centre = sphere_centre(m)
-    cov0 = geodesic.coverage(m - centre)
-    if cov0 < min_coverage:
+    cov0 = geodesic.coverage(m - centre)     # raw directions: a loose first check (soft iron bends them)
+    if cov0 < PRECHECK_COVERAGE_SHARE * min_coverage:
         return MagFit(FitStatus.POOR_COVERAGE, f"orientations cover {cov0:.0%} of the sphere, need "
                       f"{min_coverage:.0%}: rotate the board through every direction", coverage=cov0, n_samples=n)
     start = algebraic_ellipsoid(m)
     if start is None:
+        if cov0 < min_coverage:     # most often: too few directions to pin down an ellipsoid
+            return MagFit(FitStatus.POOR_COVERAGE, f"orientations cover {cov0:.0%} of the sphere: rotate the "
+                          "board through every direction", coverage=cov0, n_samples=n)
         return MagFit(FitStatus.DEGENERATE, "the samples do not lie on an ellipsoid", coverage=cov0, n_samples=n)
     o, s, iterations, converged = refine_ellipsoid(m, *start, max_iterations=max_iterations)
     s, radius = _normalise_scale(s, m, o, expected_field_gauss)

@@ -11,6 +11,7 @@ Per-sample, plain floats (cheap in CPython); no I/O, no threads; dt is passed in
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass
 
 from ..types import Vec3
@@ -21,7 +22,7 @@ ZERO: Vec3 = (0.0, 0.0, 0.0)
 @dataclass(frozen=True)
 class RestSettings:
     gyro_deviation_rad_s: float = math.radians(2.0)   # |ω − ω_lp| limit (VQF restThGyr 2 °/s)
-    max_rate_rad_s: float = math.radians(2.0)         # |ω_lp − bias| limit: slower than this counts as rest
+    max_rate_rad_s: float = math.radians(0.5)         # |ω_lp − bias| limit: slower than this counts as rest
     accel_deviation_m_s2: float = 0.5                 # |a − a_lp| limit (VQF restThAcc 0.5 m/s²)
     filter_tau_s: float = 0.5                         # low-pass time constant for ω_lp, a_lp
     min_rest_s: float = 1.5                           # conditions must hold this long (VQF restMinT)
@@ -70,18 +71,23 @@ class GyroBiasTracker:
     """Residual gyro bias estimated while at rest; `corrected(rate)` removes it.
 
     `tau_s`: time constant of the bias low-pass at rest. `max_bias_rad_s`: the estimate is clipped
-    to this, so a slow steady turn mistaken for rest cannot pull it far.
+    to this, so a slow steady turn mistaken for rest cannot pull it far. `delay_s`: samples are
+    learnt only once rest has held `delay_s` after them (the start of a motion is never learnt).
     """
 
     def __init__(self, tau_s: float = 5.0, max_bias_rad_s: float = math.radians(2.0),
-                 detector: RestDetector | None = None):
-        self.tau_s, self.max_bias_rad_s = tau_s, max_bias_rad_s
+                 detector: RestDetector | None = None, delay_s: float = 0.5):
+        self.tau_s, self.max_bias_rad_s, self.delay_s = tau_s, max_bias_rad_s, delay_s
         self.detector = detector if detector is not None else RestDetector()
         self.bias_rad_s: Vec3 = ZERO
+        self._delay: deque[tuple[Vec3, float]] = deque()
+        self._delay_s = 0.0
 
     def reset(self, bias_rad_s: Vec3 = ZERO) -> None:
         self.bias_rad_s = bias_rad_s
         self.detector.reset()
+        self._delay.clear()
+        self._delay_s = 0.0
 
     @property
     def at_rest(self) -> bool:
@@ -89,10 +95,18 @@ class GyroBiasTracker:
 
     def update(self, rate_rad_s: Vec3, accel_m_s2: Vec3, dt_s: float) -> Vec3:
         """Feed one sample (rate after the stored GyroModel, rad/s); returns the bias estimate."""
-        if self.detector.update(rate_rad_s, accel_m_s2, dt_s, self.bias_rad_s):
-            alpha = 1.0 - math.exp(-dt_s / self.tau_s)
-            b = _lowpass(self.bias_rad_s, rate_rad_s, alpha)
-            c = self.max_bias_rad_s
+        if not self.detector.update(rate_rad_s, accel_m_s2, dt_s, self.bias_rad_s):
+            self._delay.clear()
+            self._delay_s = 0.0
+            return self.bias_rad_s
+        # Learn from samples `delay_s` old: the start of a motion is seen before it is learnt.
+        self._delay.append((rate_rad_s, dt_s))
+        self._delay_s += dt_s
+        c = self.max_bias_rad_s
+        while self._delay_s > self.delay_s:
+            old, old_dt = self._delay.popleft()
+            self._delay_s -= old_dt
+            b = _lowpass(self.bias_rad_s, old, 1.0 - math.exp(-old_dt / self.tau_s))
             self.bias_rad_s = (max(-c, min(c, b[0])), max(-c, min(c, b[1])), max(-c, min(c, b[2])))
         return self.bias_rad_s
 
