@@ -152,3 +152,23 @@ def test_geodesic_grid_covers_the_sphere_evenly():
     assert counts.min() > 0.5 * counts.mean()
     assert geodesic.completion_mask(v) == b"\xff" * 10
     assert geodesic.completion_mask(np.array([[0.0, 0.0, 1.0]])).count(0) == 9
+
+
+def _heading_error_deg(model, truth, tilt_deg=30.0):
+    from ahrs import quat
+    start = quat.mul(FLAT, quat.from_axis_angle((1.0, 0.3, 0.0), math.radians(tilt_deg)))
+    _, q, _ = sample_motion(Script([Turn((0.0, 0.0, 1.0), 360.0, 36.0, "ned")], start=start), 5.0)
+    clean = MagTruth(truth.w, truth.hard_iron_gauss, 0.0, quantise=False)
+    m = clean.readings(to_sensor(q, EARTH_FIELD_NED_GAUSS), np.random.default_rng(0))
+    m_ned = np.array([quat.rotate(tuple(qi), model.apply(tuple(v))) for qi, v in zip(q, m)])
+    e = np.degrees(np.arctan2(m_ned[:, 1], m_ned[:, 0]) - math.atan2(EARTH_FIELD_NED_GAUSS[1], EARTH_FIELD_NED_GAUSS[0]))
+    return np.abs((e + 180.0) % 360.0 - 180.0).max()
+
+
+def test_tilted_heading_3d_beats_the_flat_method(tumble_q):
+    """Physics over the paper: the flat method leaves Z uncalibrated, which shows once the board tilts."""
+    truth, rng = MagTruth.random(21), np.random.default_rng(21)
+    fit3d = fit_mag_ellipsoid(truth.readings(to_sensor(tumble_q, EARTH_FIELD_NED_GAUSS), rng))
+    flat = fit_mag_planar(truth.readings(to_sensor(flat_turn_q(), EARTH_FIELD_NED_GAUSS), rng))
+    err3d, err_flat = _heading_error_deg(fit3d.to_model(), truth), _heading_error_deg(flat.to_model(), truth)
+    assert err3d < 0.5 < 2.0 < err_flat
