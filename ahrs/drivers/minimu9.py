@@ -1,20 +1,89 @@
-"""MinIMU-9 board detection and the board object the service reads.
+"""MinIMU-9 board detection (v0–v6) and the board object the service reads.
 
-Detection decides by WHO_AM_I values, never by an ACK alone (reference/minimu9.md §1.3).
+Detection decides by WHO_AM_I values (and the DLH's "H43" ID registers), never by an ACK alone
+(reference/minimu9.md §1.3). Every version is configured to the nearest equivalent of the paper's
+settings (SPEC §1); v1 is byte-exact to the paper (reference §2.3, §3.2) apart from the gyro FIFO
+(issue 3: stream mode so no gyro sample is lost). `VERSION_CONFIGS` is the one place those
+choices live. Must not import `ahrs.sim`, `mavlink` or `params`.
 """
 from __future__ import annotations
 
+import errno
+import logging
 from dataclasses import dataclass, field
+from typing import Any, Callable
 
 from ..bus import I2CBus
 from ..clock import Clock
 from ..errors import BusError, SensorNotFound
 from ..types import AccelSample, GyroSample, MagSample
-from . import l3g, lsm303
+from . import l3g, lis3mdl, lsm303, lsm303d, lsm6
+from .base import SensorHealth
 
-L3G_ADDRS = (0x69, 0x68)          # L3G4200D SA0 high / low (§1.1)
-DLM_ACCEL_ADDRS = (0x18, 0x19)    # SA0_A low on Pololu boards / high (§1.1)
+log = logging.getLogger(__name__)
+
+GYRO_ADDRS = (0x6B, 0x6A, 0x69, 0x68)   # L3GD20(H)/LSM6 SA0 high/low, L3G4200D SA0 high/low (§1.1)
+MAG_ADDRS = (0x1E, 0x1D, 0x1C)          # DLx mag / LIS3MDL SA1 high; LSM303D SA0 high; LIS3MDL SA1 low
+DLX_ACCEL_ADDRS = (0x18, 0x19)          # SA0_A low on Pololu v0/v1 boards; the DLHC's fixed address
+L3G_ADDRS = (0x69, 0x68)                # kept for callers of the v1-only module
+DLM_ACCEL_ADDRS = DLX_ACCEL_ADDRS
 DLM_MAG_ADDR = 0x1E
+WHO_AM_I_REG = 0x0F
+
+GYRO_WHO_AM_I = {**l3g.WHO_AM_I, **lsm6.WHO_AM_I}
+MAG_WHO_AM_I = {lis3mdl.WHO_AM_I: "LIS3MDL", lsm303d.WHO_AM_I: "LSM303D", lsm303.WHO_AM_I_M_DLM: "LSM303DLM/DLHC"}
+
+
+@dataclass(frozen=True)
+class VersionSpec:
+    """Which chips a board version carries and where Pololu wires them (§1.1)."""
+    version: str
+    product: str
+    gyro: tuple[str, int]
+    accel: tuple[str, int]
+    mag: tuple[str, int]
+
+
+VERSIONS: dict[str, VersionSpec] = {
+    "v0": VersionSpec("v0", "#1264", ("L3G4200D", 0x69), ("LSM303DLH", 0x18), ("LSM303DLH", 0x1E)),
+    "v1": VersionSpec("v1", "#1265", ("L3G4200D", 0x69), ("LSM303DLM", 0x18), ("LSM303DLM", 0x1E)),
+    "v2": VersionSpec("v2", "#1268", ("L3GD20", 0x6B), ("LSM303DLHC", 0x19), ("LSM303DLHC", 0x1E)),
+    "v3": VersionSpec("v3", "#2468", ("L3GD20H", 0x6B), ("LSM303D", 0x1D), ("LSM303D", 0x1D)),
+    "v5": VersionSpec("v5", "#2738", ("LSM6DS33", 0x6B), ("LSM6DS33", 0x6B), ("LIS3MDL", 0x1E)),
+    "v6": VersionSpec("v6", "#2862", ("LSM6DSO", 0x6B), ("LSM6DSO", 0x6B), ("LIS3MDL", 0x1E)),
+}
+# When chips of several versions answer, prefer the newest (minimu9-ahrs drops redundant
+# sensors in this spirit, §1.3 step 5).
+PREFERENCE = ("v6", "v5", "v3", "v2", "v1", "v0")
+
+
+@dataclass(frozen=True)
+class BoardConfig:
+    """One configuration per sensor; the chip drivers' dataclasses carry the units and bytes."""
+    gyro: Any
+    accel: Any
+    mag: Any
+
+
+_LSM303D = lsm303d.Lsm303dConfig()
+# The nearest equivalent of SPEC §1 on every version. v1 is the paper's; the others use BDU=1
+# (the paper's "continuous update" exists to be exact on v1 only; elsewhere no torn samples).
+VERSION_CONFIGS: dict[str, BoardConfig] = {
+    "v0": BoardConfig(l3g.L3gConfig(100, 2000, bdu=True, chip="L3G4200D"),
+                      lsm303.AccelConfig(400, 2, bdu=True, chip="LSM303DLH"),
+                      lsm303.MagConfig(75, 5.6, chip="LSM303DLH")),          # no 220 Hz on the DLH (§2.3)
+    "v1": BoardConfig(l3g.L3gConfig(100, 2000, bdu=False, chip="L3G4200D"),
+                      lsm303.AccelConfig(400, 2, bdu=False, chip="LSM303DLM"),
+                      lsm303.MagConfig(220, 5.6, chip="LSM303DLM")),
+    "v2": BoardConfig(l3g.L3gConfig(95, 2000, bdu=True, chip="L3GD20"),
+                      lsm303.AccelConfig(400, 2, bdu=True, chip="LSM303DLHC"),
+                      lsm303.MagConfig(220, 5.6, chip="LSM303DLHC")),
+    "v3": BoardConfig(l3g.L3gConfig(100, 2000, bdu=True, chip="L3GD20H"), _LSM303D, _LSM303D),
+    "v5": BoardConfig(lsm6.Lsm6GyroConfig(104, 2000, chip="LSM6DS33"),
+                      lsm6.Lsm6AccelConfig(416, 2, chip="LSM6DS33"), lis3mdl.Lis3mdlConfig()),
+    "v6": BoardConfig(lsm6.Lsm6GyroConfig(104, 2000, chip="LSM6DSO"),
+                      lsm6.Lsm6AccelConfig(417, 2, chip="LSM6DSO"), lis3mdl.Lis3mdlConfig()),
+}
 
 
 @dataclass
@@ -22,15 +91,22 @@ class Probe:
     """What one detection attempt saw: (address, register, value or error text) per probe."""
     bus: str
     seen: list[tuple[int, int, str]] = field(default_factory=list)
+    errors: list[BusError] = field(default_factory=list)
 
-    def read(self, bus: I2CBus, addr: int, reg: int) -> int | None:
+    def read(self, bus: I2CBus, addr: int, reg: int, length: int = 1) -> bytes | None:
         try:
-            value = bus.read(addr, reg, 1)[0]
+            data = bus.read(addr, reg, length)
         except BusError as err:
-            self.seen.append((addr, reg, "no answer" if err.errno == 121 else str(err)))
+            self.errors.append(err)
+            self.seen.append((addr, reg, "no answer" if err.errno == errno.EREMOTEIO else
+                              (err.__cause__ and str(err.__cause__)) or str(err)))
             return None
-        self.seen.append((addr, reg, f"0x{value:02X}"))
-        return value
+        self.seen.append((addr, reg, " ".join(f"0x{b:02X}" for b in data)))
+        return data
+
+    def byte(self, bus: I2CBus, addr: int, reg: int) -> int | None:
+        data = self.read(bus, addr, reg)
+        return None if data is None else data[0]
 
     def describe(self) -> str:
         return "; ".join(f"0x{a:02X} reg 0x{r:02X}: {v}" for a, r, v in self.seen)
@@ -38,65 +114,234 @@ class Probe:
 
 @dataclass(frozen=True)
 class BoardInfo:
-    version: str                  # "v1", ...
+    version: str                  # "v0" .. "v6"
     gyro: tuple[str, int]         # (chip, address)
     accel: tuple[str, int]
     mag: tuple[str, int]
+    bus: str = ""
+    forced: bool = False          # the version was given, not detected
+    probes: tuple[tuple[int, int, str], ...] = ()   # (address, register, what came back)
+
+    def describe(self) -> str:
+        how = "forced" if self.forced else "detected"
+        return (f"MinIMU-9 {self.version} ({VERSIONS[self.version].product}, {how}) on {self.bus}: "
+                f"gyro {self.gyro[0]} at 0x{self.gyro[1]:02X}, accelerometer {self.accel[0]} at "
+                f"0x{self.accel[1]:02X}, magnetometer {self.mag[0]} at 0x{self.mag[1]:02X}")
 
 
-def detect(bus: I2CBus) -> BoardInfo:
-    """Find a MinIMU-9 on `bus`. Raises SensorNotFound naming the bus and every probe made."""
+@dataclass
+class _Found:
+    gyro: dict[str, int] = field(default_factory=dict)     # chip -> address
+    accel: dict[str, int] = field(default_factory=dict)
+    mag: dict[str, int] = field(default_factory=dict)
+    unknown: list[str] = field(default_factory=list)        # "0x6B answered WHO_AM_I 0x42 ..."
+
+    def chips(self) -> str:
+        parts = [f"{c} at 0x{a:02X}" for d in (self.gyro, self.accel, self.mag) for c, a in d.items()]
+        return ", ".join(dict.fromkeys(parts)) or "no known chip"
+
+
+def _known(table: dict[int, str]) -> str:
+    return ", ".join(f"0x{v:02X} {n}" for v, n in table.items())
+
+
+def _scan(bus: I2CBus, probe: Probe) -> _Found:
+    found = _Found()
+    for addr in GYRO_ADDRS:
+        who = probe.byte(bus, addr, WHO_AM_I_REG)
+        if who is None:
+            continue
+        chip = GYRO_WHO_AM_I.get(who)
+        if chip is None:
+            found.unknown.append(f"0x{addr:02X} answered WHO_AM_I 0x{who:02X}, which is no known gyro "
+                                 f"(expected {_known(GYRO_WHO_AM_I)})")
+            continue
+        found.gyro.setdefault(chip, addr)
+        if chip in lsm6.CHIPS:
+            found.accel.setdefault(chip, addr)
+    dlx_mag = None                       # "3C" (DLM or DLHC) or "H43" (DLH), at 0x1E
+    for addr in MAG_ADDRS:
+        who = probe.byte(bus, addr, WHO_AM_I_REG)
+        if who is None:
+            continue
+        chip = MAG_WHO_AM_I.get(who)
+        if chip == "LIS3MDL" and addr in (0x1C, 0x1E):
+            found.mag.setdefault(chip, addr)
+        elif chip == "LSM303D" and addr in (0x1D, 0x1E):
+            found.mag.setdefault(chip, addr)
+            found.accel.setdefault(chip, addr)
+        elif chip == "LSM303DLM/DLHC" and addr == DLM_MAG_ADDR:
+            dlx_mag = ("3C", addr)
+        elif addr == DLM_MAG_ADDR and probe.read(bus, addr, lsm303.MagReg.IRA_REG_M, 3) == lsm303.IR_DLH:
+            dlx_mag = ("H43", addr)      # the DLH has no WHO_AM_I_M, only the ID registers (§1.2)
+        else:
+            found.unknown.append(f"0x{addr:02X} answered WHO_AM_I 0x{who:02X}, which is no known "
+                                 f"magnetometer (expected {_known(MAG_WHO_AM_I)}, or IRA..IRC 'H43' for an LSM303DLH)")
+    if dlx_mag is not None:
+        for addr in DLX_ACCEL_ADDRS:
+            if probe.byte(bus, addr, lsm303.AccelReg.CTRL_REG1_A) is None:
+                continue
+            accel_who = probe.byte(bus, addr, lsm303.AccelReg.WHO_AM_I_A)
+            if dlx_mag[0] == "H43":
+                chip = "LSM303DLH"
+            elif lsm303.ACCEL_WHO_AM_I.get(accel_who) == "LSM303DLHC" or (
+                    addr == 0x19 and accel_who not in lsm303.ACCEL_WHO_AM_I):
+                chip = "LSM303DLHC"      # Pololu's rule: 0x19 is the DLHC (§1.3), unless 0x0F says 0x32
+            else:
+                chip = "LSM303DLM"
+            found.accel.setdefault(chip, addr)
+            found.mag.setdefault(chip, dlx_mag[1])
+            break
+        else:
+            found.unknown.append(f"an LSM303DLx magnetometer answered at 0x{dlx_mag[1]:02X} but no "
+                                 f"accelerometer at 0x18 or 0x19")
+    return found
+
+
+def _match(found: _Found) -> VersionSpec | None:
+    for v in PREFERENCE:
+        spec = VERSIONS[v]
+        if spec.gyro[0] in found.gyro and spec.accel[0] in found.accel and spec.mag[0] in found.mag:
+            return spec
+    return None
+
+
+def _closest(found: _Found) -> str:
+    best, missing = None, None
+    for v in PREFERENCE:
+        spec = VERSIONS[v]
+        miss = [f"{role} {chip}" for role, (chip, _), have in
+                (("gyroscope", spec.gyro, found.gyro), ("accelerometer", spec.accel, found.accel),
+                 ("magnetometer", spec.mag, found.mag)) if chip not in have]
+        if len(miss) < 3 and (missing is None or len(miss) < len(missing)):
+            best, missing = spec, miss
+    if best is None:
+        return ""
+    return f"; nearest is {best.version}, which also needs {', '.join(dict.fromkeys(missing))}"
+
+
+def detect(bus: I2CBus, version: str | None = None) -> BoardInfo:
+    """Find a MinIMU-9 on `bus` by WHO_AM_I; `version` ("v0".."v6") skips detection.
+
+    Raises SensorNotFound naming the bus, every probe made and what answered; ValueError for an
+    unknown `version`.
+    """
+    if version is not None:
+        return _forced(bus, version)
     probe = Probe(bus.name)
-    gyro = None
-    for addr in L3G_ADDRS:
-        who = probe.read(bus, addr, l3g.Reg.WHO_AM_I)
-        if who is not None and l3g.WHO_AM_I.get(who) == "L3G4200D":
-            gyro = ("L3G4200D", addr)
-            break
-    accel = None
-    for addr in DLM_ACCEL_ADDRS:
-        if probe.read(bus, addr, lsm303.AccelReg.CTRL_REG1_A) is not None:
-            accel = ("LSM303DLM", addr)
-            break
-    mag_who = probe.read(bus, DLM_MAG_ADDR, lsm303.MagReg.WHO_AM_I_M)
-    mag = ("LSM303DLM", DLM_MAG_ADDR) if mag_who == lsm303.WHO_AM_I_M_DLM else None
-    if gyro and accel and mag:
-        return BoardInfo("v1", gyro, accel, mag)
-    missing = [n for n, v in (("gyroscope", gyro), ("accelerometer", accel), ("magnetometer", mag)) if not v]
-    raise SensorNotFound(f"no MinIMU-9 on {bus.name}: {', '.join(missing)} not found "
-                         f"(probed {probe.describe()})")
+    found = _scan(bus, probe)
+    spec = _match(found)
+    if spec is not None:
+        info = BoardInfo(spec.version, (spec.gyro[0], found.gyro[spec.gyro[0]]),
+                         (spec.accel[0], found.accel[spec.accel[0]]), (spec.mag[0], found.mag[spec.mag[0]]),
+                         bus.name, False, tuple(probe.seen))
+        log.info("%s", info.describe())
+        return info
+    if not any(line[2] != "no answer" for line in probe.seen):
+        why = "nothing answered at any MinIMU-9 address (check wiring, power and the bus number)"
+    else:
+        why = f"found {found.chips()}{_closest(found)}"
+    unknown = f"; {'; '.join(found.unknown)}" if found.unknown else ""
+    raise SensorNotFound(f"no MinIMU-9 on {bus.name}: {why}{unknown} (probed {probe.describe()})")
+
+
+def _forced(bus: I2CBus, version: str) -> BoardInfo:
+    if version not in VERSIONS:
+        raise ValueError(f"unknown MinIMU-9 version {version!r}; choose one of {', '.join(VERSIONS)}")
+    spec = VERSIONS[version]
+    probe = Probe(bus.name)
+    silent = []
+    for role, (chip, addr) in (("gyroscope", spec.gyro), ("accelerometer", spec.accel), ("magnetometer", spec.mag)):
+        reg = lsm303.AccelReg.CTRL_REG1_A if chip in lsm303.ACCEL_CHIPS and role == "accelerometer" else WHO_AM_I_REG
+        if any(a == addr and r == reg for a, r, _ in probe.seen):
+            continue
+        if probe.byte(bus, addr, reg) is None:
+            silent.append(f"{role} {chip} at 0x{addr:02X}")
+    if silent:
+        raise SensorNotFound(f"MinIMU-9 {version} forced on {bus.name}, but {', '.join(silent)} did not answer "
+                             f"(probed {probe.describe()})")
+    log.warning("MinIMU-9 %s forced on %s without checking WHO_AM_I (probed %s)", version, bus.name, probe.describe())
+    return BoardInfo(version, spec.gyro, spec.accel, spec.mag, bus.name, True, tuple(probe.seen))
+
+
+def _gyro_driver(bus, clock, chip, addr, cfg):
+    return (l3g.L3gGyro if chip in l3g.CHIPS else lsm6.Lsm6Gyro)(bus, addr, clock, cfg)
+
+
+def _accel_driver(bus, clock, chip, addr, cfg):
+    if chip in lsm303.ACCEL_CHIPS:
+        return lsm303.Lsm303Accel(bus, addr, clock, cfg)
+    return (lsm303d.Lsm303dAccel if chip == "LSM303D" else lsm6.Lsm6Accel)(bus, addr, clock, cfg)
+
+
+def _mag_driver(bus, clock, chip, addr, cfg):
+    if chip in lsm303.MAG_CHIPS:
+        return lsm303.Lsm303Mag(bus, addr, clock, cfg)
+    return (lsm303d.Lsm303dMag if chip == "LSM303D" else lis3mdl.Lis3mdlMag)(bus, addr, clock, cfg)
 
 
 class MinImu9:
-    """The three sensors of one board, configured as SPEC §1; `read_*` return only new data."""
+    """The three sensors of one board; `read_*` return only new data.
 
-    def __init__(self, bus: I2CBus, clock: Clock, info: BoardInfo):
+    A BusError from a read reaches the caller unchanged; the next read of that sensor first
+    checks that the chip still holds its configuration and writes it again if it was reset
+    (a board that lost power comes back powered down, §8.3). `health` carries the per-sensor
+    flags (saturated or stuck axes, reconfigurations).
+    """
+
+    SENSORS = ("gyro", "accel", "mag")
+
+    def __init__(self, bus: I2CBus, clock: Clock, info: BoardInfo, config: BoardConfig | None = None):
         self.bus, self.info = bus, info
-        self.gyro = l3g.L3gGyro(bus, info.gyro[1], clock)
-        self.accel = lsm303.Lsm303Accel(bus, info.accel[1], clock)
-        self.mag = lsm303.Lsm303Mag(bus, info.mag[1], clock)
+        self.config = config or VERSION_CONFIGS[info.version]
+        self.gyro = _gyro_driver(bus, clock, *info.gyro, self.config.gyro)
+        self.accel = _accel_driver(bus, clock, *info.accel, self.config.accel)
+        self.mag = _mag_driver(bus, clock, *info.mag, self.config.mag)
+        self._suspect = dict.fromkeys(self.SENSORS, False)
 
     @property
     def rates_hz(self) -> dict[str, float]:
-        return {"gyro": self.gyro.config.odr_hz, "accel": self.accel.config.odr_hz,
-                "mag": self.mag.config.odr_hz}
+        c = self.config
+        accel_hz = getattr(c.accel, "odr_hz", None) or c.accel.accel_odr_hz
+        mag_hz = getattr(c.mag, "odr_hz", None) or c.mag.mag_odr_hz
+        return {"gyro": float(c.gyro.odr_hz), "accel": float(accel_hz), "mag": float(mag_hz)}
+
+    @property
+    def health(self) -> dict[str, SensorHealth]:
+        return {"gyro": self.gyro.health, "accel": self.accel.health, "mag": self.mag.health}
 
     def configure(self) -> None:
         self.accel.configure()
         self.mag.configure()
         self.gyro.configure()
+        self._suspect = dict.fromkeys(self.SENSORS, False)
+
+    def _guarded(self, name: str, driver, read: Callable[[], Any]) -> Any:
+        if self._suspect[name]:
+            if not driver.is_configured():
+                log.warning("%s %s lost its configuration; configuring it again", name, self.info.describe())
+                driver.configure()
+                driver.health.reconfigured += 1
+            self._suspect[name] = False
+        try:
+            return read()
+        except BusError:
+            self._suspect[name] = True
+            raise
 
     def read_gyro(self) -> list[GyroSample]:
-        return self.gyro.read()
+        return self._guarded("gyro", self.gyro, self.gyro.read)
 
     def read_accel(self) -> AccelSample | None:
-        return self.accel.read()
+        return self._guarded("accel", self.accel, self.accel.read)
 
     def read_mag(self) -> MagSample | None:
-        return self.mag.read()
+        return self._guarded("mag", self.mag, self.mag.read)
 
 
-def open_board(bus: I2CBus, clock: Clock) -> MinImu9:
-    board = MinImu9(bus, clock, detect(bus))
+def open_board(bus: I2CBus, clock: Clock, version: str | None = None,
+               config: BoardConfig | None = None) -> MinImu9:
+    """Detect (or, with `version`, assume) the board on `bus`, configure it and return it."""
+    board = MinImu9(bus, clock, detect(bus, version), config)
     board.configure()
     return board

@@ -1,6 +1,8 @@
 """SimI2CBus: the simulator behind the same seam as SMBus2Bus (ahrs/bus.py).
 
 An address with no device fails like a missing ACK on Linux: BusError with errno EREMOTEIO (121).
+A device's `faults` (ahrs.sim.chip.ChipFaults) can make a transaction fail the same way, or with
+ETIMEDOUT. Several addresses may map to one chip object.
 """
 from __future__ import annotations
 
@@ -26,6 +28,11 @@ class SimI2CBus:
         dev = self.devices.get(addr)
         if dev is None:
             raise BusError(self.name, addr, reg & 0x7F, errno.EREMOTEIO)
+        faults = getattr(dev, "faults", None)
+        if faults is not None:
+            err = faults.transaction_error()
+            if err is not None:
+                raise BusError(self.name, addr, reg & 0x7F, err)
         return dev
 
     def read(self, addr: int, reg: int, length: int) -> bytes:

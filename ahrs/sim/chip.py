@@ -1,97 +1,260 @@
-"""What every simulated ST chip shares: a register file, auto-increment, time-based sampling.
+"""What every simulated ST chip shares: a register file, auto-increment, time-based sampling,
+an optional FIFO, and fault switches.
 
-A chip produces a new sample every 1/ODR seconds of the clock while powered; reading its output
-registers clears data-ready, and a sample that replaces an unread one sets the overrun flag.
+A chip holds one or more sample streams (the LSM303D and the LSM6 have two). A stream produces a
+new sample every 1/ODR seconds of the clock while powered, lazily: samples are computed when the
+bus touches the chip, for the times they were due. Without a FIFO the output registers hold the
+newest sample; reading them clears data-ready, and a sample that replaces an unread one sets the
+overrun flag. With a FIFO, every due sample is queued (stream mode drops the oldest when full,
+FIFO mode stops), and reading the last output byte pops one (reference/minimu9.md §3.4).
+
+A transaction is atomic in simulated time (the clock does not move inside a read), so a burst
+never straddles an output update: BDU has no visible effect here and is not modelled.
 """
 from __future__ import annotations
 
 import math
+import random
+from collections import deque
+from typing import Callable
 
 from ..clock import Clock
 
-
-class SimChip:
-    AUTO_INCREMENT_FLAG = 0x80     # ST's older chips: sub-address MSB requests auto-increment
-    ALWAYS_INCREMENT = False       # the DLM magnetometer increments without the flag
-
-    def __init__(self, clock: Clock, reset: dict[int, int]):
-        self.clock = clock
-        self._reset = dict(reset)
-        self.regs = bytearray(256)
-        for reg, value in reset.items():
-            self.regs[reg] = value
-        self._t_on_s: float | None = None
-        self._last_k = -1
-        self.ready = False
-        self.overrun = False
-
-    # -- subclass hooks ------------------------------------------------------------------------
-    def odr_hz(self) -> float | None:
-        """The output data rate the configuration selects, or None when powered down."""
-        raise NotImplementedError
-
-    def produce(self, t_s: float) -> None:
-        """Write the sample for time `t_s` into the output registers."""
-        raise NotImplementedError
-
-    def is_output(self, reg: int) -> bool:
-        raise NotImplementedError
-
-    def on_write(self, reg: int) -> None:
-        """Side effects of a configuration write (power state changes restart sampling)."""
-        self._t_on_s = None
-
-    # -- bus side -----------------------------------------------------------------------------
-    def _refresh(self) -> None:
-        odr = self.odr_hz()
-        now = self.clock.now_s()
-        if odr is None:
-            self._t_on_s = None
-            return
-        if self._t_on_s is None:
-            self._t_on_s, self._last_k = now, 0       # first sample one period after power-on
-            return
-        k = math.floor((now - self._t_on_s) * odr + 1e-9)
-        if k > self._last_k:
-            if self.ready or k - self._last_k > 1:
-                self.overrun = True
-            self._last_k = k
-            self.produce(self._t_on_s + k / odr)
-            self.ready = True
-
-    def read(self, reg: int, length: int) -> bytes:
-        inc = self.ALWAYS_INCREMENT or bool(reg & self.AUTO_INCREMENT_FLAG)
-        addr = reg & 0x7F
-        self._refresh()
-        out = bytearray()
-        touched_output = False
-        for i in range(length):
-            a = self.next_address(addr, i) if inc else addr
-            out.append(self.read_register(a))
-            touched_output |= self.is_output(a)
-        if touched_output:
-            self.ready = False
-            self.overrun = False
-        return bytes(out)
-
-    def next_address(self, start: int, i: int) -> int:
-        return (start + i) & 0x7F
-
-    def read_register(self, reg: int) -> int:
-        return self.regs[reg]
-
-    def write(self, reg: int, data: bytes) -> None:
-        inc = self.ALWAYS_INCREMENT or bool(reg & self.AUTO_INCREMENT_FLAG)
-        addr = reg & 0x7F
-        for i, value in enumerate(data):
-            a = self.next_address(addr, i) if inc else addr
-            if a in self.read_only:
-                continue
-            self.regs[a] = value
-            self.on_write(a)
-
-    read_only: frozenset[int] = frozenset()
+Counts = tuple[int, int, int]
 
 
 def clamp_int16(x: float) -> int:
     return max(-32768, min(32767, int(round(x))))
+
+
+def quantise(values, lsb: float, lo: int, hi: int) -> Counts:
+    """SI values → integer counts of `lsb`, clipped to [lo, hi] (the chip saturates there)."""
+    return tuple(max(lo, min(hi, int(round(v / lsb)))) for v in values)  # type: ignore[return-value]
+
+
+class ChipFaults:
+    """Fault switches of one simulated chip; flip them at any time. Seeded, no global state.
+
+    nack_rate: probability that a transaction is not acknowledged (BusError, EREMOTEIO).
+    timeout_rate: probability that a transaction times out (BusError, ETIMEDOUT).
+    present: False takes the chip off the bus (every transaction NACKs); setting it back to True
+      powers the chip up again from its reset values, like a board that lost power.
+    stuck_axis: 0/1/2 freezes that output axis at its value when the fault was set (None = off).
+    saturate_axis: 0/1/2 pins that axis at the chip's positive clip value, or the overflow marker
+      on the LSM303DLx magnetometer (None = off).
+    who_am_i_override: the byte WHO_AM_I returns instead of the chip's own (None = off).
+    """
+
+    def __init__(self, chip: "SimChip", seed: int = 0):
+        self._chip = chip
+        self._rng = random.Random(seed)
+        self.nack_rate = 0.0
+        self.timeout_rate = 0.0
+        self._present = True
+        self.power_cycle_on_return = True
+        self.stuck_axis: int | None = None
+        self.saturate_axis: int | None = None
+        self.who_am_i_override: int | None = None
+
+    @property
+    def present(self) -> bool:
+        return self._present
+
+    @present.setter
+    def present(self, value: bool) -> None:
+        if value and not self._present and self.power_cycle_on_return:
+            self._chip.power_cycle()
+        self._present = bool(value)
+
+    def transaction_error(self) -> int | None:
+        """The errno this transaction fails with, or None (draws from the seeded generator)."""
+        if not self._present:
+            return 121                                   # EREMOTEIO: nobody acknowledged
+        if self.nack_rate and self._rng.random() < self.nack_rate:
+            return 121
+        if self.timeout_rate and self._rng.random() < self.timeout_rate:
+            return 110                                   # ETIMEDOUT
+        return None
+
+    def clear(self) -> None:
+        self.nack_rate = self.timeout_rate = 0.0
+        self.present = True
+        self.stuck_axis = self.saturate_axis = self.who_am_i_override = None
+
+
+class SimStream:
+    """One sensor's sampling clock and output block inside a chip."""
+
+    def __init__(self, name: str, out_base: int, odr_hz: Callable[[], float | None],
+                 sample: Callable[[float], Counts], pack: Callable[[Counts], bytes],
+                 saturated_count: Callable[[], int], fifo_depth: int = 0,
+                 on_sample: Callable[[float], None] | None = None):
+        self.name, self.out_base = name, out_base
+        self.out_last = out_base + 5
+        self.odr_hz, self.sample, self.pack = odr_hz, sample, pack
+        self.saturated_count, self.fifo_depth, self.on_sample = saturated_count, fifo_depth, on_sample
+        self.fifo: deque[bytes] = deque()
+        self.fifo_mode: str | None = None            # None bypass, "stream" or "fifo"
+        self.head: bytes = bytes(6)
+        self.lost = 0                                 # samples dropped by a full FIFO
+        self.produced = 0
+        self._stuck: tuple[int, int] | None = None    # (axis, frozen count)
+        self.reset()
+
+    def reset(self) -> None:
+        self.t_on_s: float | None = None
+        self.odr: float | None = None
+        self.last_k = 0
+        self.ready = False
+        self.overrun = False
+        self.fifo.clear()
+
+    def make(self, t_s: float, faults: ChipFaults) -> bytes:
+        c = list(self.sample(t_s))
+        if faults.stuck_axis is None:
+            self._stuck = None
+        else:
+            if self._stuck is None or self._stuck[0] != faults.stuck_axis:
+                self._stuck = (faults.stuck_axis, c[faults.stuck_axis])
+            c[self._stuck[0]] = self._stuck[1]
+        if faults.saturate_axis is not None:
+            c[faults.saturate_axis] = self.saturated_count()
+        if self.on_sample is not None:
+            self.on_sample(t_s)
+        self.produced += 1
+        return self.pack(tuple(c))  # type: ignore[arg-type]
+
+    def refresh(self, now_s: float, faults: ChipFaults, regs: bytearray) -> None:
+        odr = self.odr_hz()
+        if odr is None:
+            self.t_on_s, self.odr = None, None        # powered down: registers keep the last sample
+            return
+        if self.t_on_s is None or odr != self.odr:
+            self.t_on_s, self.odr, self.last_k = now_s, odr, 0   # first sample one period later
+            return
+        k = math.floor((now_s - self.t_on_s) * odr + 1e-9)
+        new = k - self.last_k
+        if new <= 0:
+            return
+        t0, period = self.t_on_s, 1.0 / odr
+        if self.fifo_mode is None:
+            if self.ready or new > 1:
+                self.overrun = True
+            regs[self.out_base:self.out_base + 6] = self.make(t0 + k * period, faults)
+            self.ready = True
+        else:
+            depth = self.fifo_depth
+            if self.fifo_mode == "fifo":              # stop when full
+                first, last = self.last_k + 1, self.last_k + min(new, depth - len(self.fifo))
+            else:                                     # stream: only the newest `depth` survive
+                first, last = max(self.last_k + 1, k - depth + 1), k
+                self.lost += (first - self.last_k - 1)
+            for j in range(first, last + 1):
+                self.fifo.append(self.make(t0 + j * period, faults))
+                if len(self.fifo) > depth:
+                    self.fifo.popleft()
+                    self.lost += 1
+            self.overrun = self.overrun or self.lost > 0
+        self.last_k = k
+
+    # FIFO view of the output registers
+    def fifo_byte(self, reg: int) -> int:
+        if self.fifo:
+            self.head = self.fifo[0]
+        return self.head[reg - self.out_base]
+
+    def fifo_pop(self) -> None:
+        if self.fifo:
+            self.head = self.fifo.popleft()
+
+
+class SimChip:
+    AUTO_INCREMENT_FLAG = 0x80     # ST's older chips: sub-address MSB requests auto-increment
+    ALWAYS_INCREMENT = False       # the DLx magnetometer increments without the flag
+    WHO_AM_I_REG: int | None = 0x0F
+    read_only: frozenset[int] = frozenset()
+
+    def __init__(self, clock: Clock, reset: dict[int, int], seed: int = 0):
+        self.clock = clock
+        self._reset = dict(reset)
+        self.regs = bytearray(256)
+        self.streams: list[SimStream] = []
+        self.faults = ChipFaults(self, seed)
+        self.power_cycle()
+
+    def power_cycle(self) -> None:
+        """Back to the datasheet reset values, sampling stopped (a chip that lost power)."""
+        self.regs[:] = bytes(256)
+        for reg, value in self._reset.items():
+            self.regs[reg] = value
+        for s in self.streams:
+            s.reset()
+            s.fifo_mode = None
+
+    # -- hooks ------------------------------------------------------------------------------------
+    def sub_address(self, reg: int) -> tuple[int, bool]:
+        """(register, auto-increment?) for the sub-address byte as sent on the wire."""
+        inc = self.ALWAYS_INCREMENT or bool(reg & self.AUTO_INCREMENT_FLAG)
+        return reg & 0x7F, inc
+
+    def next_address(self, reg: int) -> int:
+        return (reg + 1) & 0x7F
+
+    def status(self, reg: int) -> int | None:
+        """The value of a computed (status) register, or None for a plain one."""
+        return None
+
+    def on_write(self, reg: int, value: int) -> None:
+        """Side effects of a configuration write."""
+
+    def fifo_stream(self, reg: int) -> SimStream | None:
+        """The stream whose FIFO feeds `reg`, when that FIFO is on."""
+        for s in self.streams:
+            if s.fifo_mode is not None and s.out_base <= reg <= s.out_last:
+                return s
+        return None
+
+    # -- bus side --------------------------------------------------------------------------------
+    def refresh(self) -> None:
+        now = self.clock.now_s()
+        for s in self.streams:
+            s.refresh(now, self.faults, self.regs)
+
+    def read(self, reg: int, length: int) -> bytes:
+        addr, inc = self.sub_address(reg)
+        self.refresh()
+        out = bytearray()
+        for _ in range(length):
+            out.append(self.read_register(addr))
+            if inc:
+                addr = self.next_address(addr)
+        return bytes(out)
+
+    def read_register(self, reg: int) -> int:
+        if reg == self.WHO_AM_I_REG and self.faults.who_am_i_override is not None:
+            return self.faults.who_am_i_override & 0xFF
+        value = self.status(reg)
+        if value is not None:
+            return value
+        fs = self.fifo_stream(reg)
+        if fs is not None:
+            value = fs.fifo_byte(reg)
+            if reg == fs.out_last:
+                fs.fifo_pop()
+            fs.ready = bool(fs.fifo)
+            return value
+        for s in self.streams:
+            if s.out_base <= reg <= s.out_last:
+                s.ready = False
+                s.overrun = False
+        return self.regs[reg] if reg < len(self.regs) else 0
+
+    def write(self, reg: int, data: bytes) -> None:
+        addr, inc = self.sub_address(reg)
+        self.refresh()
+        for value in data:
+            if addr not in self.read_only and addr < len(self.regs):
+                self.regs[addr] = value
+                self.on_write(addr, value)
+            if inc:
+                addr = self.next_address(addr)

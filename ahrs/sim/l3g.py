@@ -1,47 +1,111 @@
-"""Register-level L3G4200D (reference/minimu9.md §3): WHO_AM_I 0xD3, power-down at reset
-(CTRL_REG1 = 0x07), ODR/FS from CTRL_REG1/CTRL_REG4, little-endian output, MSB auto-increment."""
+"""Register-level L3G4200D, L3GD20 and L3GD20H (reference/minimu9.md §3, §4).
+
+WHO_AM_I 0xD3 / 0xD4 / 0xD7; power-down at reset (CTRL_REG1 = 0x07, §3.1); ODR from CTRL_REG1 DR
+(and LOW_ODR on the L3GD20H), full scale from CTRL_REG4 FS; little-endian output; sub-address MSB
+auto-increment; OUT_TEMP ≈ 25 - T (§3.3). FIFO (§3.4): 32 samples, FIFO_CTRL_REG FM (bypass,
+FIFO, stream; stream-to-FIFO and bypass-to-stream behave as stream here), FIFO_EN in CTRL_REG5,
+FIFO_SRC_REG WTM/OVRN/EMPTY/FSS (FSS = stored count mod 32, OVRN = completely filled), and the
+read pointer rolling over 0x2D→0x28 while the FIFO is enabled.
+"""
 from __future__ import annotations
 
 import struct
 
 from ..clock import Clock
-from ..drivers.l3g import FULL_SCALE, ODR, STATUS_ZYXDA, STATUS_ZYXOR, TEMP_REF_C, Reg
-from .chip import SimChip, clamp_int16
+from ..drivers.l3g import (CTRL1_PD, CTRL1_XYZ, CTRL5_FIFO_EN, FIFO_DEPTH, FIFO_SRC_EMPTY, FIFO_SRC_OVRN,
+                           FIFO_SRC_WTM, ODR_BY_CHIP, STATUS_ZYXDA, STATUS_ZYXOR, TEMP_REF_C, Reg)
+from .chip import SimChip, SimStream, quantise
 from .world import World
 
-_ODR_BY_CODE = {code: hz for hz, code in ODR.items()}
-_MDPS_BY_CODE = {code: mdps for code, mdps in FULL_SCALE.values()}
-_MDPS_BY_CODE[0b11] = 70.0                       # FS=11 also selects 2000 dps
 DEG = 0.017453292519943295
+_MDPS_BY_CODE = {0b00: 8.75, 0b01: 17.5, 0b10: 70.0, 0b11: 70.0}     # FS=11 also selects 2000 dps
+_FIFO_MODES = {0b000: None, 0b001: "fifo", 0b010: "stream", 0b011: "stream", 0b100: "stream"}
+_LOW_ODR_HZ = {0b00: 12.5, 0b01: 25.0, 0b10: 50.0, 0b11: 50.0}        # L3GD20H with LOW_ODR=1
 
 
-class SimL3G4200D(SimChip):
+class SimL3G(SimChip):
+    CHIP = "L3G4200D"
     WHO_AM_I = 0xD3
 
-    def __init__(self, clock: Clock, world: World):
-        super().__init__(clock, {Reg.WHO_AM_I: self.WHO_AM_I, Reg.CTRL_REG1: 0x07})
+    def __init__(self, clock: Clock, world: World, seed: int = 0):
+        super().__init__(clock, {Reg.WHO_AM_I: self.WHO_AM_I, Reg.CTRL_REG1: 0x07}, seed)
         self.world = world
-        self.read_only = frozenset({Reg.WHO_AM_I, Reg.OUT_TEMP, Reg.STATUS_REG, *range(0x28, 0x2E)})
+        self.read_only = frozenset({Reg.WHO_AM_I, Reg.OUT_TEMP, Reg.STATUS_REG, *range(0x28, 0x2E),
+                                    Reg.FIFO_SRC_REG})
+        self._odr_by_code = {code: float(hz) for hz, code in ODR_BY_CHIP[self.CHIP].items()}
+        self.gyro = SimStream("gyro", Reg.OUT_X_L, self.odr_hz, self._sample, lambda c: struct.pack("<3h", *c),
+                              lambda: 32767, FIFO_DEPTH, self._temperature)
+        self.streams = [self.gyro]
+
+    # the v1-era API
+    @property
+    def stream(self) -> SimStream:
+        return self.gyro
 
     def odr_hz(self) -> float | None:
         c1 = self.regs[Reg.CTRL_REG1]
-        if not c1 & 0x08 or not c1 & 0x07:         # PD=0 power-down; no axis = sleep
+        if not c1 & CTRL1_PD or not c1 & CTRL1_XYZ:         # PD=0 power-down; no axis = sleep
             return None
-        return float(_ODR_BY_CODE[c1 >> 6])
+        if self.CHIP == "L3GD20H" and self.regs[Reg.LOW_ODR] & 0x01:
+            return _LOW_ODR_HZ[c1 >> 6]
+        return self._odr_by_code[c1 >> 6]
 
     def rad_s_per_lsb(self) -> float:
         return _MDPS_BY_CODE[(self.regs[Reg.CTRL_REG4] >> 4) & 0x3] * 1e-3 * DEG
 
-    def produce(self, t_s: float) -> None:
-        w = self.world.gyro_rad_s(t_s)
-        s = self.rad_s_per_lsb()
-        struct.pack_into("<3h", self.regs, Reg.OUT_X_L, *(clamp_int16(v / s) for v in w))
-        self.regs[Reg.OUT_TEMP] = int(round(TEMP_REF_C - self.world.temperature_c)) & 0xFF
+    def _sample(self, t_s: float):
+        return quantise(self.world.gyro_rad_s(t_s), self.rad_s_per_lsb(), -32768, 32767)
+
+    def _temperature(self, t_s: float) -> None:
+        self.regs[Reg.OUT_TEMP] = int(round(TEMP_REF_C - self.world.temperature_at(t_s))) & 0xFF
+
+    def fifo_enabled(self) -> bool:
+        return bool(self.regs[Reg.CTRL_REG5] & CTRL5_FIFO_EN) and \
+            _FIFO_MODES.get(self.regs[Reg.FIFO_CTRL_REG] >> 5) is not None
+
+    def on_write(self, reg: int, value: int) -> None:
+        if reg in (Reg.CTRL_REG5, Reg.FIFO_CTRL_REG):
+            mode = _FIFO_MODES.get(self.regs[Reg.FIFO_CTRL_REG] >> 5, "stream")
+            mode = mode if self.regs[Reg.CTRL_REG5] & CTRL5_FIFO_EN else None
+            if mode != self.gyro.fifo_mode:
+                self.gyro.fifo.clear()                      # a mode change restarts the FIFO
+                self.gyro.lost = 0
+                self.gyro.overrun = False
+            self.gyro.fifo_mode = mode
+
+    def next_address(self, reg: int) -> int:
+        if reg == Reg.OUT_Z_H and self.gyro.fifo_mode is not None:
+            return Reg.OUT_X_L                              # roll-over while the FIFO is on (§3.4)
+        return (reg + 1) & 0x7F
+
+    def status(self, reg: int) -> int | None:
+        s = self.gyro
+        if reg == Reg.STATUS_REG:
+            ready = bool(s.fifo) if s.fifo_mode is not None else s.ready
+            return (STATUS_ZYXDA | 0x07 if ready else 0) | (STATUS_ZYXOR | 0x70 if s.overrun else 0)
+        if reg == Reg.FIFO_SRC_REG:
+            n = len(s.fifo)
+            wtm = self.regs[Reg.FIFO_CTRL_REG] & 0x1F
+            return ((FIFO_SRC_WTM if n >= wtm else 0) | (FIFO_SRC_OVRN if n >= FIFO_DEPTH else 0)
+                    | (FIFO_SRC_EMPTY if n == 0 else 0) | (n & 0x1F))
+        return None
 
     def read_register(self, reg: int) -> int:
-        if reg == Reg.STATUS_REG:
-            return (STATUS_ZYXDA | 0x07 if self.ready else 0) | (STATUS_ZYXOR | 0x70 if self.overrun else 0)
-        return self.regs[reg]
+        value = super().read_register(reg)
+        if self.gyro.out_base <= reg <= self.gyro.out_last and self.gyro.fifo_mode is not None \
+                and reg == self.gyro.out_last:
+            self.gyro.lost = 0
+            self.gyro.overrun = False
+        return value
 
-    def is_output(self, reg: int) -> bool:
-        return 0x28 <= reg <= 0x2D
+
+class SimL3G4200D(SimL3G):
+    CHIP, WHO_AM_I = "L3G4200D", 0xD3
+
+
+class SimL3GD20(SimL3G):
+    CHIP, WHO_AM_I = "L3GD20", 0xD4
+
+
+class SimL3GD20H(SimL3G):
+    CHIP, WHO_AM_I = "L3GD20H", 0xD7

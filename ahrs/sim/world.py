@@ -5,6 +5,7 @@ Values are in SI in the sensor frame; `ahrs.sim` chips turn them into register c
 from __future__ import annotations
 
 import math
+from typing import Callable
 
 import numpy as np
 
@@ -35,6 +36,8 @@ class World:
         self.errors = errors or ErrorModel.ideal()
         self.field_ned_gauss = field_ned_gauss
         self.temperature_c = temperature_c
+        # Optional temperature over clock time (e.g. a warm-up ramp); None = `temperature_c`.
+        self.temperature_profile: Callable[[float], float] | None = None
         self._rng = np.random.default_rng(seed)
         self._walk: Vec3 = (0.0, 0.0, 0.0)
         self._walk_t_s = 0.0
@@ -42,6 +45,10 @@ class World:
     def truth(self, t_s: float) -> MotionState:
         """The truth at clock time `t_s`."""
         return self.motion.at(t_s - self.epoch_s)
+
+    def temperature_at(self, t_s: float) -> float:
+        """The board temperature (°C) at clock time `t_s`."""
+        return self.temperature_c if self.temperature_profile is None else self.temperature_profile(t_s)
 
     def _noise(self, sigma: float) -> Vec3:
         if sigma == 0.0:
@@ -55,7 +62,7 @@ class World:
             step = self._noise(e.bias_walk_rad_s_sqrt_s * math.sqrt(t_s - self._walk_t_s))
             self._walk = (self._walk[0] + step[0], self._walk[1] + step[1], self._walk[2] + step[2])
             self._walk_t_s = t_s
-        dt_c = self.temperature_c - 25.0
+        dt_c = self.temperature_at(t_s) - 25.0
         tc = e.bias_temp_rad_s_per_c
         return (e.bias_rad_s[0] + self._walk[0] + tc[0] * dt_c,
                 e.bias_rad_s[1] + self._walk[1] + tc[1] * dt_c,

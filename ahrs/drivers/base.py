@@ -1,0 +1,83 @@
+"""What the chip drivers share: unit constants, register writes, settling and sample health.
+
+No I/O beyond the bus seam, no sleeps, no module-level mutable state. Must not import
+`ahrs.sim`, `mavlink` or `params`.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Iterable
+
+from ..bus import I2CBus
+
+AUTO_INCREMENT = 0x80                # ST's older chips: sub-address MSB = increment (reference §5.1)
+G_M_S2 = 9.80665                     # standard gravity (reference §10)
+DPS_TO_RAD_S = math.pi / 180.0
+SETTLE_SAMPLES = 2                   # Linux drops 2 samples after power-on on all of these chips (§7)
+STUCK_SAMPLES = 64                   # an axis identical this many times while another moves is stuck
+
+
+def write_registers(bus: I2CBus, addr: int, registers: Iterable[tuple[int, int]]) -> None:
+    """Write each (register, byte) as its own one-byte transaction, in order."""
+    for reg, value in registers:
+        bus.write(addr, int(reg), bytes([value & 0xFF]))
+
+
+def check_choice(what: str, value, table: dict) -> None:
+    """ValueError naming the valid choices when `value` is not a key of `table`."""
+    if value not in table:
+        choices = ", ".join(str(k) for k in table)
+        raise ValueError(f"unsupported {what} {value!r}; the chip offers {choices}")
+
+
+@dataclass
+class SensorHealth:
+    """What a driver noticed about its sensor's data (data, not exceptions: STYLE §4.10).
+
+    `saturated_axes`: axes of the latest sample at the clip value of the configured range.
+    `stuck_axes`: axes whose raw count did not change for STUCK_SAMPLES samples while another
+    axis did (a heuristic: it needs sensor noise, which every real chip has).
+    `reconfigured`: times the driver found the chip reset (power loss) and configured it again.
+    """
+    saturated_axes: tuple[int, ...] = ()
+    stuck_axes: tuple[int, ...] = ()
+    reconfigured: int = 0
+    samples: int = 0
+    _same: list[int] = field(default_factory=lambda: [0, 0, 0], repr=False)
+    _last: tuple[int, int, int] | None = field(default=None, repr=False)
+
+    def observe(self, raw: tuple[int, int, int], clip: tuple[int, int]) -> None:
+        """Update the flags from one sample's raw counts; `clip` = (lowest, highest) count."""
+        self.samples += 1
+        lo, hi = clip
+        self.saturated_axes = tuple(i for i in range(3) if raw[i] <= lo or raw[i] >= hi)
+        last = self._last
+        if last is not None:
+            changed = [raw[i] != last[i] for i in range(3)]
+            for i in range(3):
+                self._same[i] = 0 if changed[i] else self._same[i] + 1
+        self._last = raw
+        self.stuck_axes = tuple(i for i in range(3) if self._same[i] >= STUCK_SAMPLES
+                                and any(self._same[j] < STUCK_SAMPLES for j in range(3) if j != i))
+
+    @property
+    def ok(self) -> bool:
+        return not self.saturated_axes and not self.stuck_axes
+
+
+class Settle:
+    """Counts down the samples to drop after a (re)configuration (reference §7)."""
+
+    def __init__(self) -> None:
+        self.remaining = 0
+
+    def arm(self, n: int = SETTLE_SAMPLES) -> None:
+        self.remaining = n
+
+    def drop(self) -> bool:
+        """True if this sample is to be dropped."""
+        if self.remaining > 0:
+            self.remaining -= 1
+            return True
+        return False

@@ -1,0 +1,181 @@
+"""LSM6DS33 (MinIMU-9 v5) and LSM6DSO (v6): gyroscope + accelerometer in one I2C slave (0x6B).
+
+Facts: reference/minimu9.md §1.2 (WHO_AM_I 0x69 / 0x6C) and §4 (CTRL1_XL/CTRL2_G/CTRL3_C use,
+gyro 0x22–0x27, accel 0x28–0x2D, temperature 0x20/0x21, little-endian, and **no 0x80 flag**:
+auto-increment is CTRL3_C.IF_INC, §5.1). Field details not in the reference follow the LSM6DS33
+(DocID 027925) and LSM6DSO (DS12140) datasheets and are marked "datasheet".
+
+Gyro read: one 10-byte burst from STATUS_REG (0x1E): STATUS, a reserved byte (0x1F), OUT_TEMP,
+then the gyro words; it never touches the accelerometer words, whose data-ready it would clear.
+Accel read: STATUS_REG, then the 6 data bytes only when XLDA is set.
+
+FIFO: not used on the LSM6 (its FIFO is a different, pattern-based design; issue 3 leaves it
+optional). These chips have no overrun flag outside the FIFO, so `overrun` is inferred from
+time: more than 1.5 sample periods since the previous sample means at least one was lost.
+"""
+from __future__ import annotations
+
+import struct
+from dataclasses import dataclass
+from enum import IntEnum
+
+from ..bus import I2CBus
+from ..clock import Clock
+from ..types import AccelSample, GyroSample
+from .base import DPS_TO_RAD_S, G_M_S2, SensorHealth, Settle, check_choice, write_registers
+
+
+class Reg(IntEnum):
+    FUNC_CFG_ACCESS = 0x01
+    FIFO_CTRL5 = 0x0A
+    INT1_CTRL = 0x0D
+    INT2_CTRL = 0x0E
+    WHO_AM_I = 0x0F
+    CTRL1_XL = 0x10
+    CTRL2_G = 0x11
+    CTRL3_C = 0x12
+    CTRL4_C = 0x13
+    CTRL5_C = 0x14
+    CTRL6_C = 0x15
+    CTRL7_G = 0x16
+    CTRL8_XL = 0x17
+    CTRL9_XL = 0x18
+    CTRL10_C = 0x19
+    STATUS_REG = 0x1E
+    OUT_TEMP_L = 0x20
+    OUT_TEMP_H = 0x21
+    OUTX_L_G = 0x22
+    OUTX_L_XL = 0x28
+
+
+WHO_AM_I = {0x69: "LSM6DS33", 0x6C: "LSM6DSO"}       # §1.2
+CHIPS = tuple(WHO_AM_I.values())
+
+# ODR codes (bits 7:4 of CTRL1_XL and CTRL2_G), datasheet; §4 fixes 0100 = 104 Hz, 1000 = 1.66 kHz.
+_ODR_DS33 = {12.5: 0b0001, 26: 0b0010, 52: 0b0011, 104: 0b0100, 208: 0b0101, 416: 0b0110,
+             833: 0b0111, 1660: 0b1000}
+_ODR_DSO = {12.5: 0b0001, 26: 0b0010, 52: 0b0011, 104: 0b0100, 208: 0b0101, 417: 0b0110,
+            833: 0b0111, 1667: 0b1000}
+ODR_BY_CHIP = {"LSM6DS33": _ODR_DS33, "LSM6DSO": _ODR_DSO}
+# CTRL2_G FS_G bits (3:2) and mdps/LSB (§4: 8.75 at 245/250 dps, 70 at 2000 dps; datasheet).
+GYRO_FULL_SCALE_BY_CHIP = {
+    "LSM6DS33": {245: (0b00, 8.75), 500: (0b01, 17.5), 1000: (0b10, 35.0), 2000: (0b11, 70.0)},
+    "LSM6DSO": {250: (0b00, 8.75), 500: (0b01, 17.5), 1000: (0b10, 35.0), 2000: (0b11, 70.0)},
+}
+# CTRL1_XL FS_XL bits (3:2) and mg/LSB (§4: 0.061 at 2 g, 0.244 at 8 g = 0b11; datasheet order).
+ACCEL_FULL_SCALE = {2: (0b00, 0.061), 4: (0b10, 0.122), 8: (0b11, 0.244), 16: (0b01, 0.488)}
+# OUT_TEMP: LSB/°C, 0 at 25 °C (datasheet).
+TEMP_LSB_PER_C = {"LSM6DS33": 16.0, "LSM6DSO": 256.0}
+TEMP_ZERO_C = 25.0
+
+CTRL3_C_BDU = 0x40
+CTRL3_C_IF_INC = 0x04                # reset value of CTRL3_C is IF_INC alone (datasheet)
+STATUS_XLDA, STATUS_GDA, STATUS_TDA = 0x01, 0x02, 0x04
+CLIP = (-32768, 32767)
+LATE_PERIODS = 1.5
+
+
+def _check_chip(chip: str) -> None:
+    check_choice("LSM6 chip", chip, ODR_BY_CHIP)
+
+
+@dataclass(frozen=True)
+class Lsm6GyroConfig:
+    odr_hz: float = 104          # nearest to SPEC §1's 100 Hz
+    range_dps: int = 2000        # SPEC §1
+    chip: str = "LSM6DS33"
+
+    def __post_init__(self):
+        _check_chip(self.chip)
+        check_choice(f"{self.chip} gyro rate (Hz)", self.odr_hz, ODR_BY_CHIP[self.chip])
+        check_choice(f"{self.chip} gyro range (dps)", self.range_dps, GYRO_FULL_SCALE_BY_CHIP[self.chip])
+
+    def registers(self) -> list[tuple[Reg, int]]:
+        fs = GYRO_FULL_SCALE_BY_CHIP[self.chip][self.range_dps][0]
+        return [(Reg.CTRL3_C, CTRL3_C_BDU | CTRL3_C_IF_INC),             # §4; BDU: no torn samples
+                (Reg.CTRL7_G, 0x00),                                      # HPF off (§4)
+                (Reg.CTRL2_G, ODR_BY_CHIP[self.chip][self.odr_hz] << 4 | fs << 2)]
+
+    @property
+    def rad_s_per_lsb(self) -> float:
+        return GYRO_FULL_SCALE_BY_CHIP[self.chip][self.range_dps][1] * 1e-3 * DPS_TO_RAD_S
+
+
+@dataclass(frozen=True)
+class Lsm6AccelConfig:
+    odr_hz: float = 416          # nearest to SPEC §1's 400 Hz (417 Hz on the LSM6DSO)
+    range_g: int = 2             # SPEC §1
+    chip: str = "LSM6DS33"
+
+    def __post_init__(self):
+        _check_chip(self.chip)
+        check_choice(f"{self.chip} accelerometer rate (Hz)", self.odr_hz, ODR_BY_CHIP[self.chip])
+        check_choice(f"{self.chip} accelerometer range (g)", self.range_g, ACCEL_FULL_SCALE)
+
+    def registers(self) -> list[tuple[Reg, int]]:
+        # BW_XL / LPF2 bits = 0: bandwidth follows the ODR (datasheet).
+        return [(Reg.CTRL3_C, CTRL3_C_BDU | CTRL3_C_IF_INC),
+                (Reg.CTRL1_XL, ODR_BY_CHIP[self.chip][self.odr_hz] << 4 | ACCEL_FULL_SCALE[self.range_g][0] << 2)]
+
+    @property
+    def m_s2_per_lsb(self) -> float:
+        return ACCEL_FULL_SCALE[self.range_g][1] * 1e-3 * G_M_S2
+
+
+class _Lsm6Part:
+    def __init__(self, bus: I2CBus, addr: int, clock: Clock, config):
+        self.bus, self.addr, self.clock, self.config = bus, addr, clock, config
+        self._period_s = 1.0 / config.odr_hz
+        self._last_t_s: float | None = None
+        self._settle = Settle()
+        self.health = SensorHealth()
+
+    def configure(self) -> None:
+        write_registers(self.bus, self.addr, self.config.registers())
+        self._settle.arm()
+        self._last_t_s = None
+
+    def is_configured(self) -> bool:
+        reg, value = self.config.registers()[-1]
+        return self.bus.read(self.addr, reg, 1)[0] == value
+
+    def _late(self, now: float) -> bool:
+        late = self._last_t_s is not None and now - self._last_t_s > LATE_PERIODS * self._period_s
+        self._last_t_s = now
+        return late
+
+
+class Lsm6Gyro(_Lsm6Part):
+    def __init__(self, bus: I2CBus, addr: int, clock: Clock, config: Lsm6GyroConfig = Lsm6GyroConfig()):
+        super().__init__(bus, addr, clock, config)
+        self._scale = config.rad_s_per_lsb
+        self._temp_scale = TEMP_LSB_PER_C[config.chip]
+
+    def read(self) -> list[GyroSample]:
+        data = self.bus.read(self.addr, Reg.STATUS_REG, 10)     # IF_INC: plain sub-address (§5.1)
+        if not data[0] & STATUS_GDA or self._settle.drop():
+            return []
+        temp_raw, gx, gy, gz = struct.unpack_from("<4h", data, 2)
+        raw = (gx, gy, gz)
+        now = self.clock.now_s()
+        self.health.observe(raw, CLIP)
+        s = self._scale
+        return [GyroSample(now, (gx * s, gy * s, gz * s), raw, TEMP_ZERO_C + temp_raw / self._temp_scale,
+                           overrun=self._late(now))]
+
+
+class Lsm6Accel(_Lsm6Part):
+    def __init__(self, bus: I2CBus, addr: int, clock: Clock, config: Lsm6AccelConfig = Lsm6AccelConfig()):
+        super().__init__(bus, addr, clock, config)
+        self._scale = config.m_s2_per_lsb
+
+    def read(self) -> AccelSample | None:
+        if not self.bus.read(self.addr, Reg.STATUS_REG, 1)[0] & STATUS_XLDA:
+            return None
+        raw = struct.unpack("<3h", self.bus.read(self.addr, Reg.OUTX_L_XL, 6))
+        if self._settle.drop():
+            return None
+        now = self.clock.now_s()
+        self.health.observe(raw, CLIP)
+        s = self._scale
+        return AccelSample(now, (raw[0] * s, raw[1] * s, raw[2] * s), raw, overrun=self._late(now))

@@ -1,0 +1,133 @@
+"""A simulated operator: the person who holds the board during a calibration.
+
+`Operator(clock, world)` takes over `world.motion` with a `ControlledMotion` that starts as the
+world's motion and is then extended, from the clock's present, by what the operator is asked to
+do: `place(pose)` (turn smoothly into a pose and hold it), `turn_level(deg)` (a turn about the
+vertical on a level surface), `tumble(duration)` (free tumbling for magnetometer calibration),
+`hold()`. Each returns the clock time at which the action is complete, so a test can advance a
+FakeClock to it. The past is never rewritten: samples already due keep their truth.
+
+Poses are named by the sensor axis that points up (`x_up`, `x_down`, `y_up`, `y_down`, `z_up`,
+`z_down`), with a heading about the vertical. `ACCELCAL_POSES` maps MAVLink's
+ACCELCAL_VEHICLE_POS names to them for a board mounted with identity orientation (sensor frame
+FLU: X forward, Y left, Z up, see ahrs/types.py; the vehicle body is FRD).
+"""
+from __future__ import annotations
+
+import bisect
+import math
+
+import numpy as np
+
+from .. import quat
+from ..clock import Clock
+from ..types import Quat, Vec3
+from .motion import Motion, MotionState, Rest, Script, Still, Tumble, Turn
+from .world import World
+
+ZERO: Vec3 = (0.0, 0.0, 0.0)
+DOWN_NED: Vec3 = (0.0, 0.0, 1.0)
+
+# pose -> (sensor axis pointing up, sensor axis pointing north at heading 0)
+_POSE_AXES: dict[str, tuple[Vec3, Vec3]] = {
+    "z_up": ((0, 0, 1), (1, 0, 0)), "z_down": ((0, 0, -1), (1, 0, 0)),
+    "x_up": ((1, 0, 0), (0, 0, -1)), "x_down": ((-1, 0, 0), (0, 0, 1)),
+    "y_up": ((0, 1, 0), (1, 0, 0)), "y_down": ((0, -1, 0), (1, 0, 0)),
+}
+POSES = tuple(_POSE_AXES)
+# ACCELCAL_VEHICLE_POS (MAVLink) → pose, identity mounting: the body's right is the sensor's -Y.
+ACCELCAL_POSES = {"level": "z_up", "left": "y_down", "right": "y_up",
+                  "nosedown": "x_down", "noseup": "x_up", "back": "z_down"}
+
+
+def pose_quaternion(pose: str | Quat, heading_deg: float = 0.0) -> Quat:
+    """q_ned_sensor for a named pose (or a quaternion), turned by `heading_deg` about NED down."""
+    if isinstance(pose, str):
+        if pose not in _POSE_AXES:
+            raise ValueError(f"unknown pose {pose!r}; choose one of {', '.join(POSES)}")
+        up, north = (np.array(v, dtype=float) for v in _POSE_AXES[pose])
+        src = np.column_stack([north, up, np.cross(north, up)])
+        dst = np.column_stack([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])   # N, Up, E
+        q0 = quat.from_matrix((dst @ src.T).tolist())
+    else:
+        q0 = quat.normalize(pose)
+    return quat.normalize(quat.mul(quat.from_axis_angle(DOWN_NED, math.radians(heading_deg)), q0))
+
+
+class ControlledMotion:
+    """A motion made of segments, each starting at a motion time; a finished segment holds still."""
+
+    duration_s = math.inf
+
+    def __init__(self, first: Motion):
+        self._starts: list[float] = [0.0]
+        self._motions: list[Motion] = [first]
+
+    def append(self, start_s: float, motion: Motion) -> None:
+        if start_s < self._starts[-1]:
+            raise ValueError("segments must be appended in time order")
+        self._starts.append(start_s)
+        self._motions.append(motion)
+
+    def at(self, t_s: float) -> MotionState:
+        i = max(0, bisect.bisect_right(self._starts, t_s) - 1)
+        m, tau = self._motions[i], t_s - self._starts[i]
+        if tau >= m.duration_s:
+            return MotionState(m.at(m.duration_s).q_ned_sensor, ZERO)
+        return m.at(max(tau, 0.0))
+
+
+class Operator:
+    """Moves the simulated board on request; time comes from `clock` (the board's clock)."""
+
+    def __init__(self, clock: Clock, world: World):
+        self.clock, self.world = clock, world
+        if isinstance(world.motion, ControlledMotion):
+            self.motion = world.motion
+        else:
+            self.motion = ControlledMotion(world.motion)
+            world.motion = self.motion
+        self.busy_until_s = clock.now_s()
+
+    def _now(self) -> float:
+        return self.clock.now_s() - self.world.epoch_s
+
+    def current(self) -> Quat:
+        """The board's orientation now."""
+        return self.motion.at(self._now()).q_ned_sensor
+
+    def _start(self, motion: Motion) -> float:
+        self.motion.append(self._now(), motion)
+        self.busy_until_s = self.clock.now_s() + (0.0 if math.isinf(motion.duration_s) else motion.duration_s)
+        return self.busy_until_s
+
+    def place(self, pose: str | Quat, heading_deg: float = 0.0, duration_s: float = 2.0,
+              settle_s: float = 0.5) -> float:
+        """Turn smoothly into `pose` in `duration_s`, then hold it; returns the clock time at
+        which the board has been still for `settle_s`."""
+        target = pose_quaternion(pose, heading_deg)
+        q = self.current()
+        dq = quat.mul(target, quat.conj(q))          # target = dq ⊗ q: a turn about an NED axis
+        if dq[0] < 0:
+            dq = (-dq[0], -dq[1], -dq[2], -dq[3])
+        angle = 2.0 * math.acos(min(1.0, dq[0]))
+        s = math.sqrt(max(0.0, 1.0 - dq[0] * dq[0]))
+        if angle < 1e-9 or s < 1e-12:
+            return self._start(Script([Rest(settle_s)], start=target))
+        axis = (dq[1] / s, dq[2] / s, dq[3] / s)
+        return self._start(Script([Turn(axis, math.degrees(angle), duration_s, "ned"), Rest(settle_s)], start=q))
+
+    def turn_level(self, angle_deg: float, duration_s: float = 10.0, settle_s: float = 0.5) -> float:
+        """Turn by `angle_deg` about the vertical (positive = clockwise seen from above, i.e.
+        about NED down); returns when it has stopped for `settle_s`."""
+        return self._start(Script([Turn(DOWN_NED, angle_deg, duration_s, "ned"), Rest(settle_s)],
+                                  start=self.current()))
+
+    def tumble(self, duration_s: float = 60.0, seed: int = 0, peak_rate_dps: float = 90.0) -> float:
+        """Tumble freely through all orientations for `duration_s`, then stop."""
+        return self._start(Tumble(duration_s, seed, peak_rate_dps, start=self.current()))
+
+    def hold(self) -> float:
+        """Stop where the board is now."""
+        self._start(Still(self.current()))
+        return self.clock.now_s()
