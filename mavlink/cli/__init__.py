@@ -11,6 +11,8 @@ import importlib
 import logging
 import sys
 
+from .. import config
+
 # Sub-command modules, in the order `--help` lists them.
 COMMAND_MODULES = (
     "serve",
@@ -25,6 +27,11 @@ def build_parser() -> argparse.ArgumentParser:
         prog="minimu-ahrs",
         description="MAVLink attitude/heading reference unit for the Pololu MinIMU-9.")
     parser.add_argument("-v", "--verbose", action="count", default=0, help="more log output (-vv for debug)")
+    parser.add_argument("--config", metavar="FILE",
+                        help="TOML file of defaults, one [COMMAND] table each; the command line overrides it "
+                             "(default: the first of ~/.config/minimu-ahrs/config.toml, "
+                             "/etc/minimu-ahrs/config.toml)")
+    parser.add_argument("--no-config", action="store_true", help="load no configuration file")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in COMMAND_MODULES:
         module = importlib.import_module(f"{__name__}.{name}")
@@ -42,6 +49,12 @@ def main(argv: list[str] | None = None) -> int:
     if not getattr(args, "_run", None):
         parser.print_help()
         return EXIT_USAGE
+    try:
+        args, loaded = config.configure(parser, argv, args)
+    except config.ConfigError as err:
+        print(f"minimu-ahrs: error: {err}", file=sys.stderr)
+        return EXIT_USAGE
+    logging.getLogger("minimu-ahrs").info("%s", config.describe(loaded))
     try:
         return int(args._run(args))
     except KeyboardInterrupt:
