@@ -55,6 +55,7 @@ class QuaternionSettings:
     rest_gyro_th_rad_s: float = math.radians(2.0)
     rest_accel_th_m_s2: float = 0.5
     rest_bias_tau_s: float = 10.0         # slowest bias update at rest (the first rest averages)
+    rest_commit_s: float = 1.0            # rest data reach the bias after one more block of rest
     mag_rejection: bool = True            # reject magnetic disturbances (norm and dip test)
     mag_norm_th: float = 0.1              # fraction of the reference norm
     mag_dip_th_rad: float = math.radians(10.0)
@@ -70,7 +71,7 @@ class QuaternionSettings:
     max_dt_s: float = 0.1                 # longer gaps are clamped (and flagged)
 
     def __post_init__(self):
-        for name in ("tau_accel_s", "tau_mag_s", "rest_tau_s", "mag_ref_tau_s", "max_dt_s"):
+        for name in ("tau_accel_s", "tau_mag_s", "rest_tau_s", "mag_ref_tau_s", "max_dt_s", "rest_commit_s"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)!r}")
         for name in ("tau_bias_s", "tau_bias_mag_s", "bias_max_rad_s", "rest_min_s", "rest_gyro_th_rad_s",
@@ -135,6 +136,8 @@ class QuaternionFilter:
         self._rest_acc_dev2 = math.inf
         self._rest_t_s = 0.0
         self._rest_total_s = 0.0
+        self._blk = [0.0, 0.0, 0.0, 0.0]            # rest block: sum of low-passed gyro · dt, time
+        self._blk_prev: list | None = None
         self._rest = False
         self._rest_g_dt = -1.0
         self._rest_g_k = 0.0
@@ -224,18 +227,35 @@ class QuaternionFilter:
                 and abs(rg[2]) < s.bias_max_rad_s):
             self._rest_t_s += dt
             if self._rest_t_s >= s.rest_min_s:
-                if not self._rest:
-                    self._rest = True
-                # growing-window mean over all rest time seen, then never slower than rest_bias_tau_s
-                span = self._rest_total_s = self._rest_total_s + dt
-                if s.rest_bias_tau_s > 0 and span > s.rest_bias_tau_s:
-                    span = s.rest_bias_tau_s
-                k = dt / span
-                b = self._bias
-                self._bias = (b[0] + k * (rg[0] - b[0]), b[1] + k * (rg[1] - b[1]), b[2] + k * (rg[2] - b[2]))
+                self._rest = True
+                # the low-passed gyro is averaged in blocks of rest_commit_s; a block is used only
+                # once the next one has passed too, so the start of a slow turn (which still looks
+                # like rest) never reaches the bias
+                bs = self._blk
+                bs[0] += rg[0] * dt
+                bs[1] += rg[1] * dt
+                bs[2] += rg[2] * dt
+                bs[3] += dt
+                if bs[3] >= s.rest_commit_s:
+                    prev = self._blk_prev
+                    if prev is not None:
+                        # growing-window mean over all rest time, then never slower than rest_bias_tau_s
+                        span = self._rest_total_s = self._rest_total_s + prev[3]
+                        if s.rest_bias_tau_s > 0 and span > s.rest_bias_tau_s:
+                            span = s.rest_bias_tau_s
+                        k = prev[3] / span
+                        n = 1.0 / prev[3]
+                        b = self._bias
+                        self._bias = (b[0] + k * (prev[0] * n - b[0]), b[1] + k * (prev[1] * n - b[1]),
+                                      b[2] + k * (prev[2] * n - b[2]))
+                    self._blk_prev = bs
+                    self._blk = [0.0, 0.0, 0.0, 0.0]
         else:
             self._rest_t_s = 0.0
             self._rest = False
+            if self._blk[3] > 0.0:
+                self._blk = [0.0, 0.0, 0.0, 0.0]
+            self._blk_prev = None
 
     def _update_accel(self, t_s: float, a: Vec3) -> None:
         s = self.settings

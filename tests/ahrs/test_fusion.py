@@ -126,7 +126,7 @@ def test_gyro_bias_and_drift_are_estimated():
     drift = (math.radians(0.001), math.radians(-0.001), math.radians(0.0005))     # per second
     steps = [Rest(10.0)]
     for k in range(6):
-        steps += [Turn((math.cos(k), math.sin(k), 0.5), 90.0, 4.0), Rest(4.0), Turn(Z, 120.0, 4.0, "ned"), Rest(4.0)]
+        steps += [Turn((math.cos(k), math.sin(k), 0.5), 90.0, 4.0), Rest(6.0), Turn(Z, 120.0, 4.0, "ned"), Rest(6.0)]
     motion = Script(steps)
     rec = simulate(motion, motion.duration_s, SensorModel(gyro_bias_rad_s=bias, gyro_drift_rad_s2=drift), seed=9)
     f = make_filter()
