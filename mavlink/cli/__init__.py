@@ -17,6 +17,7 @@ from .. import config
 COMMAND_MODULES = (
     "serve",
     "replay",
+    "probe",
 )
 
 EXIT_OK, EXIT_FAILURE, EXIT_USAGE = 0, 1, 2
