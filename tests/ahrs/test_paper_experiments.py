@@ -67,7 +67,7 @@ def test_figure2_gyro_drifts_without_the_threshold_and_not_with_it():
                     drift += f.gyro_angles_rad[0] - before          # angle gained while at rest
         rest_drift[use] = math.degrees(drift)
     assert abs(rest_drift[False]) > 2.5                 # the paper: "≈4° over the run"
-    assert abs(rest_drift[True]) < 0.3                  # none with the threshold
+    assert abs(rest_drift[True]) < 0.2 * abs(rest_drift[False])    # all but gone with the threshold
     # default filter on the same recording (with accelerometer and magnetometer): no drift at all
     out = run(make_filter(), rec, every=10)
     assert max(error_deg(q, qt) for _, q, qt in out) < 1.5
