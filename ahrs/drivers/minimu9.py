@@ -177,24 +177,26 @@ def _scan(bus: I2CBus, probe: Probe) -> _Found:
         else:
             found.unknown.append(f"0x{addr:02X} answered WHO_AM_I 0x{who:02X}, which is no known "
                                  f"magnetometer (expected {_known(MAG_WHO_AM_I)}, or IRA..IRC 'H43' for an LSM303DLH)")
-    if dlx_mag is not None:
-        for addr in DLX_ACCEL_ADDRS:
-            if probe.byte(bus, addr, lsm303.AccelReg.CTRL_REG1_A) is None:
-                continue
-            accel_who = probe.byte(bus, addr, lsm303.AccelReg.WHO_AM_I_A)
-            if dlx_mag[0] == "H43":
-                chip = "LSM303DLH"
-            elif lsm303.ACCEL_WHO_AM_I.get(accel_who) == "LSM303DLHC" or (
-                    addr == 0x19 and accel_who not in lsm303.ACCEL_WHO_AM_I):
-                chip = "LSM303DLHC"      # Pololu's rule: 0x19 is the DLHC (§1.3), unless 0x0F says 0x32
-            else:
-                chip = "LSM303DLM"
-            found.accel.setdefault(chip, addr)
-            found.mag.setdefault(chip, dlx_mag[1])
-            break
+    dlx_accel = [addr for addr in DLX_ACCEL_ADDRS
+                 if probe.byte(bus, addr, lsm303.AccelReg.CTRL_REG1_A) is not None]   # no WHO_AM_I_A (§1.2)
+    if dlx_mag is not None and dlx_accel:
+        addr = dlx_accel[0]
+        accel_who = probe.byte(bus, addr, lsm303.AccelReg.WHO_AM_I_A)
+        if dlx_mag[0] == "H43":
+            chip = "LSM303DLH"
+        elif lsm303.ACCEL_WHO_AM_I.get(accel_who) == "LSM303DLHC" or (
+                addr == 0x19 and accel_who not in lsm303.ACCEL_WHO_AM_I):
+            chip = "LSM303DLHC"          # Pololu's rule: 0x19 is the DLHC (§1.3), unless 0x0F says 0x32
         else:
-            found.unknown.append(f"an LSM303DLx magnetometer answered at 0x{dlx_mag[1]:02X} but no "
-                                 f"accelerometer at 0x18 or 0x19")
+            chip = "LSM303DLM"
+        found.accel.setdefault(chip, addr)
+        found.mag.setdefault(chip, dlx_mag[1])
+    elif dlx_mag is not None:
+        found.unknown.append(f"an LSM303DLx magnetometer answered at 0x{dlx_mag[1]:02X} but no "
+                             f"accelerometer at 0x18 or 0x19")
+    elif dlx_accel:
+        found.unknown.append(f"something answered at 0x{dlx_accel[0]:02X} (an LSM303DLx accelerometer's "
+                             f"address) but no LSM303DLx magnetometer at 0x1E")
     return found
 
 
