@@ -20,7 +20,8 @@ HELP = "replay a recorded CSV (t,gx,gy,gz,ax,ay,az,mx,my,mz) through a filter in
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--input", required=True, help="input CSV (use - for stdin)")
+    parser.add_argument("--input", required=True,
+                        help="input CSV (use - for stdin), or a telemetry log recorded by `serve --record FILE.tlog`")
     parser.add_argument("--output", required=True, help="output CSV (use - for stdout)")
     parser.add_argument("--filter", default=DEFAULT_FILTER, choices=FILTER_NAMES,
                         help=f"orientation filter (default {DEFAULT_FILTER})")
@@ -45,11 +46,29 @@ def _parse_settings(pairs: list[str]) -> dict[str, object]:
     return settings
 
 
+def _is_tlog(path: str) -> bool:
+    from ..tlog import is_tlog
+    return is_tlog(path)
+
+
+def _tlog_source(path: str):
+    """The log's raw samples as replay CSV lines; progress on stderr for long logs at a terminal."""
+    import sys
+    from ..progress import Progress
+    from ..tlog import csv_lines
+    data = Path(path).read_bytes()
+    bar = Progress(f"replay {Path(path).name}", sys.stderr)
+    yield from csv_lines(data, path, bar.update)
+    bar.done()
+
+
 def run(args: argparse.Namespace) -> int:
     filt = make_filter(args.filter, **_parse_settings(args.set))
     import sys
     if args.input == "-":
         source, source_name = sys.stdin, "<stdin>"
+    elif _is_tlog(args.input):
+        source, source_name = _tlog_source(args.input), args.input
     else:
         source, source_name = open(args.input, encoding="utf-8", newline=""), args.input
     try:

@@ -25,6 +25,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="a MAVLink link, repeatable: udpout:HOST:PORT, udpin:HOST:PORT, tcpin:HOST:PORT "
                         f"or DEVICE[,BAUD] (default {DEFAULT_LINK})")
     p.add_argument("--seed", type=int, default=0, help="simulator seed (with --imu sim)")
+    p.add_argument("--record", metavar="FILE.tlog",
+                   help="also record raw samples and outputs to a MAVLink telemetry log (replay it with "
+                        "`minimu-ahrs replay --input FILE.tlog`, or read it with mavlogdump.py/MAVExplorer)")
 
 
 def open_imu(spec: str, clock):
@@ -48,6 +51,10 @@ def run(args: argparse.Namespace) -> int:
              board.info.gyro, board.info.accel, board.info.mag)
     links = [open_link(spec, clock) for spec in specs]
     service = build_unit(board, clock, links, registry, UnitOptions())
+    if getattr(args, "record", None):
+        from ..tlog import Recorder
+        Recorder(service, args.record)
+        log.warning("recording to %s", args.record)
     stop = threading.Event()
     signal.signal(signal.SIGTERM, lambda *_: stop.set())
     log.warning("serving %s on %s", args.imu, ", ".join(str(link) for link in links))
