@@ -5,6 +5,8 @@ STYLE §3); MAVLink 2 is forced by packing with the v20 dialect module.
 """
 from __future__ import annotations
 
+import struct
+
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 M = mavlink2
@@ -52,3 +54,31 @@ class Decoder:
             else:
                 good.append(msg)
         return good
+
+
+class ProtocolVersionMessage(Message):
+    """PROTOCOL_VERSION (300), which pymavlink's generated dialects (2.4.x) leave out [XC].
+
+    Wire order: version, min_version, max_version (uint16), spec_version_hash, library_version_hash
+    (uint8[8]). CRC_EXTRA 217 is the MAVLink rule (x25 of "PROTOCOL_VERSION " and each field's
+    "type name " plus array length) applied to that definition; tests check it by that rule.
+    Receivers with an older dialect see it as an unknown message id, which they drop.
+    """
+
+    id = 300
+    msgname = "PROTOCOL_VERSION"
+    fieldnames = ["version", "min_version", "max_version", "spec_version_hash", "library_version_hash"]
+    crc_extra = 217
+    unpacker = struct.Struct("<HHH8s8s")
+
+    def __init__(self, version: int, min_version: int, max_version: int,
+                 spec_version_hash: bytes = bytes(8), library_version_hash: bytes = bytes(8)):
+        Message.__init__(self, self.id, self.msgname)
+        self._fieldnames = self.fieldnames
+        self.version, self.min_version, self.max_version = version, min_version, max_version
+        self.spec_version_hash, self.library_version_hash = spec_version_hash, library_version_hash
+
+    def pack(self, mav, force_mavlink1: bool = False) -> bytes:
+        payload = self.unpacker.pack(self.version, self.min_version, self.max_version,
+                                     self.spec_version_hash, self.library_version_hash)
+        return self._pack(mav, self.crc_extra, payload, force_mavlink1=force_mavlink1)

@@ -1,7 +1,9 @@
 """The sample path: read the board when it has data, apply calibration, run the filter.
 
 It owns the board, the filter and the calibration models (one writer, STYLE §4.8). A sensor
-that fails a read is marked unhealthy and the others carry on.
+that fails a read is marked unhealthy and the others carry on. With a clock it also records when
+each sensor last delivered data (`last_data_s`, for staleness) and when the newest fused gyro
+sample was read (`read_t_s`, the start of the sample-to-ATTITUDE latency).
 """
 from __future__ import annotations
 
@@ -30,11 +32,14 @@ class Latest:
     errors: dict[str, str] = field(default_factory=dict)
     samples: int = 0
     t_s: float = 0.0
+    read_t_s: float = float("nan")     # clock time the newest fused gyro sample was read
+    last_data_s: dict[str, float] = field(default_factory=dict)   # sensor -> clock time of new data
 
 
 class Sampler:
-    def __init__(self, board, filt: OrientationFilter, models: SensorModels | None = None):
+    def __init__(self, board, filt: OrientationFilter, models: SensorModels | None = None, clock=None):
         self.board = board
+        self.clock = clock
         self.filter = filt
         self.models = models or SensorModels()
         self.latest = Latest()
@@ -60,9 +65,13 @@ class Sampler:
     def poll(self) -> int:
         """Read what the sensors have now; returns the number of gyro samples fused."""
         gyros = self._read("gyro", self.board.read_gyro) or []
+        t_read_s = self.clock.now_s() if self.clock is not None else float("nan")
         accel = self._read("accel", self.board.read_accel)
         mag = self._read("mag", self.board.read_mag)
         latest, models = self.latest, self.models
+        for name, got in (("gyro", gyros), ("accel", accel), ("mag", mag is not None and mag.valid)):
+            if got:
+                latest.last_data_s[name] = t_read_s
         a_cal = m_cal = None
         if accel is not None:
             latest.accel = accel
@@ -85,4 +94,9 @@ class Sampler:
             self.filter.update(g.t_s, w, a_cal if i == last else None, m_cal if i == last else None)
             latest.gyro, latest.gyro_rad_s, latest.t_s = g, w, g.t_s
         latest.samples += len(gyros)
+        latest.read_t_s = t_read_s
         return len(gyros)
+
+    def driver_health(self, name: str):
+        """The driver's SensorHealth for `name` (stuck/saturated axes), if the driver keeps one."""
+        return getattr(getattr(self.board, name, None), "health", None)

@@ -2,6 +2,11 @@
 
 A message due at t is sent at the first service tick at or after t - tolerance, and its next due
 time is t + interval (not now + interval), so rates hold exactly on average.
+
+Sample-locked streams (those built from the estimate: ATTITUDE, SCALED_IMU, ...) are sent only in
+a tick that has just fused a new sample, so what leaves is never older than one sample and the
+sample-to-send latency is the processing time. If no sample comes (a failed gyro) they are sent
+anyway once `late_s` overdue, so ground stations keep seeing the unit.
 """
 from __future__ import annotations
 
@@ -9,9 +14,12 @@ import math
 
 
 class Streams:
-    def __init__(self, rates_hz: dict[str, float], now_s: float):
+    def __init__(self, rates_hz: dict[str, float], now_s: float,
+                 sample_locked: frozenset[str] = frozenset(), late_s: float = 0.0):
         self._interval: dict[str, float] = {}
         self._due: dict[str, float] = {}
+        self.sample_locked = sample_locked
+        self.late_s = late_s
         for name, hz in rates_hz.items():
             self.set_rate(name, hz, now_s)
 
@@ -31,16 +39,28 @@ class Streams:
     def interval_s(self, name: str) -> float | None:
         return self._interval.get(name)
 
-    def due(self, now_s: float, tolerance_s: float = 0.0) -> list[str]:
+    def rates_hz(self) -> dict[str, float]:
+        return {name: 1.0 / i for name, i in self._interval.items()}
+
+    def due(self, now_s: float, tolerance_s: float = 0.0, fresh: bool = True) -> list[str]:
+        """Names due now; `fresh` says whether a new sample was fused in this tick."""
         out = []
         for name, t in self._due.items():
-            if now_s >= t - tolerance_s:
-                out.append(name)
-                nxt = t + self._interval[name]
-                if nxt < now_s - self._interval[name]:     # fell far behind: skip, don't burst
-                    nxt = now_s + self._interval[name]
-                self._due[name] = nxt
+            locked = name in self.sample_locked
+            if locked and not fresh:
+                if now_s < t + self.late_s:
+                    continue
+            elif now_s < t - tolerance_s:
+                continue
+            out.append(name)
+            interval = self._interval[name]
+            nxt = t + interval
+            if nxt < now_s - interval:                  # fell far behind: skip, don't burst
+                nxt = now_s + interval
+            self._due[name] = nxt
         return out
 
     def next_due_s(self) -> float:
-        return min(self._due.values(), default=math.inf)
+        """When the loop must wake for these streams (sample-locked ones ride on the polls)."""
+        return min((t + self.late_s if n in self.sample_locked else t for n, t in self._due.items()),
+                   default=math.inf)

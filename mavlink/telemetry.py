@@ -55,7 +55,8 @@ def raw_imu(time_usec: int, accel_raw: Int3, gyro_raw: Int3, mag_raw: Int3, temp
 
 
 def heading_deg(q_ned_body: Quat) -> int:
-    """VFR_HUD heading: degrees 0..359 clockwise from north."""
+    """VFR_HUD heading [XC]: int16 degrees 0..359 clockwise from north (true north when the
+    attitude has MAG_DECL applied). QGC's HUD compass uses the ATTITUDE yaw, MP the VFR_HUD."""
     return int(round(math.degrees(quat.to_euler_zyx(q_ned_body)[2]))) % 360
 
 
@@ -67,12 +68,15 @@ SENSOR_BITS = {"gyro": M.MAV_SYS_STATUS_SENSOR_3D_GYRO, "accel": M.MAV_SYS_STATU
                "mag": M.MAV_SYS_STATUS_SENSOR_3D_MAG, "ahrs": M.MAV_SYS_STATUS_AHRS}
 
 
-def sys_status(present: set[str], enabled: set[str], healthy: set[str], load_permille: int):
+def sys_status(present: set[str], enabled: set[str], healthy: set[str], load_permille: int,
+               errors_comm: int = 0):
+    """SYS_STATUS [XC]: sensor bitmaps (health bit 1 = OK, only for present sensors), load in d%,
+    battery unknown (UINT16_MAX mV, -1 cA, -1 %), `errors_comm` = frames dropped on receive."""
     def bits(names: set[str]) -> int:
         return sum(SENSOR_BITS[n] for n in names)
-    return M.MAVLink_sys_status_message(bits(present), bits(enabled), bits(healthy),
+    return M.MAVLink_sys_status_message(bits(present), bits(enabled), bits(healthy & present),
                                         max(0, min(1000, load_permille)),
-                                        65535, -1, -1, 0, 0, 0, 0, 0, 0)
+                                        65535, -1, -1, 0, min(errors_comm, 65535), 0, 0, 0, 0)
 
 
 def heartbeat(mav_type: int, autopilot: int, system_status: int):

@@ -8,9 +8,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ahrs.clock import Clock
-from ahrs.fusion import make_filter
+from params.persistence import Persistence
 from params.registry import Registry
+from params.store import ParamStore
 
+from . import connect, ftp, param_protocol, settings, stream_control
 from .links import Link
 from .sampler import Sampler
 from .service import Service
@@ -26,6 +28,15 @@ def build_unit(board, clock: Clock, links: list[Link], registry: Registry | None
                options: UnitOptions | None = None) -> Service:
     options = options or UnitOptions()
     registry = registry or Registry()
-    sampler = Sampler(board, make_filter())
+    persistence = None
+    if options.state_dir:                 # loaded before anything reads a parameter
+        persistence = Persistence(registry, ParamStore(options.state_dir))
+        persistence.load()
+    sampler = Sampler(board, settings.build_filter(registry), settings.sensor_models(registry), clock=clock)
     service = Service(sampler, clock, registry, links)
+    settings.install(service)
+    param_protocol.install(service, persistence)
+    ftp.install(service)
+    connect.install(service)
+    stream_control.install(service)
     return service

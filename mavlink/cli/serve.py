@@ -7,8 +7,10 @@ import signal
 import threading
 
 from ahrs.clock import MonotonicClock
+from ahrs.imu_source import SPEC_HELP, open_imu
 from params.registry import Registry
 
+from ..identity import Profile
 from ..links import open_link, parse_link
 from ..unit import UnitOptions, build_unit
 
@@ -19,34 +21,41 @@ log = logging.getLogger("minimu-ahrs.serve")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--imu", default="sim", metavar="SPEC",
-                   help="the board: 'sim' (built-in simulated MinIMU-9 v1, the default) or /dev/i2c-N")
+    p.add_argument("--imu", default="sim", metavar="SPEC", help=f"the board: {SPEC_HELP}")
     p.add_argument("--mavlink", action="append", metavar="CONN",
                    help="a MAVLink link, repeatable: udpout:HOST:PORT, udpin:HOST:PORT, tcpin:HOST:PORT "
                         f"or DEVICE[,BAUD] (default {DEFAULT_LINK})")
     p.add_argument("--seed", type=int, default=0, help="simulator seed (with --imu sim)")
+    p.add_argument("--profile", choices=[p.name.lower() for p in Profile],
+                   help="identity (parameter MAV_PROFILE): standalone vehicle at compid 1 (default), "
+                        "peripheral beside a flight controller (compid 200, autopilot INVALID), or "
+                        "px4 (compid 1, PX4 heartbeat, for MAVSDK's calibration plugin)")
+    p.add_argument("--sysid", type=int, metavar="N", help="MAVLink system id (parameter SYSID_THISMAV)")
+    p.add_argument("--compid", type=int, metavar="N", help="MAVLink component id (parameter MAV_COMPID)")
     p.add_argument("--record", metavar="FILE.tlog",
                    help="also record raw samples and outputs to a MAVLink telemetry log (replay it with "
                         "`minimu-ahrs replay --input FILE.tlog`, or read it with mavlogdump.py/MAVExplorer)")
 
 
-def open_imu(spec: str, clock):
-    """(board, sim_board or None) for an --imu spec."""
-    from ahrs.drivers.minimu9 import open_board
-    if spec == "sim" or spec.startswith("sim:"):
-        from ahrs.sim.board import SimBoard
-        version = spec.partition(":")[2] or "v1"
-        sim = SimBoard(clock, version=version)
-        return open_board(sim.bus, clock), sim
-    from ahrs.bus import SMBus2Bus
-    return open_board(SMBus2Bus(spec), clock), None
+def identity_overrides(args: argparse.Namespace) -> dict[str, float]:
+    """The identity parameters the command line sets (they need a restart, so they go in first)."""
+    out: dict[str, float] = {}
+    if getattr(args, "profile", None):
+        out["MAV_PROFILE"] = Profile[args.profile.upper()].value
+    if getattr(args, "sysid", None) is not None:
+        out["SYSID_THISMAV"] = args.sysid
+    if getattr(args, "compid", None) is not None:
+        out["MAV_COMPID"] = args.compid
+    return out
 
 
 def run(args: argparse.Namespace) -> int:
     clock = MonotonicClock()
     registry = Registry()
+    for name, value in identity_overrides(args).items():
+        registry.set(name, value)
     specs = [parse_link(text) for text in (args.mavlink or [DEFAULT_LINK])]
-    board, _ = open_imu(args.imu, clock)
+    _, board, _ = open_imu(args.imu, clock, seed=args.seed)
     log.info("board %s on %s: gyro %s, accel %s, mag %s", board.info.version, args.imu,
              board.info.gyro, board.info.accel, board.info.mag)
     links = [open_link(spec, clock) for spec in specs]
