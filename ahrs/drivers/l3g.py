@@ -111,7 +111,7 @@ class L3gConfig:
                  (Reg.CTRL_REG3, 0x00),                          # no interrupts
                  (Reg.CTRL_REG4, (CTRL4_BDU if self.bdu else 0) | fs_code << 4),   # BLE=0
                  (Reg.CTRL_REG5, CTRL5_FIFO_EN if self.fifo else 0x00),
-                 # Leave bypass first: a mode change from bypass restarts the FIFO cleanly (§3.4).
+                 # FM=010 stream (overwrite oldest) with WTM = watermark, or FM=000 bypass (§3.4).
                  (Reg.FIFO_CTRL_REG, ((FIFO_MODE_STREAM << 5) | self.fifo_watermark) if self.fifo
                   else FIFO_MODE_BYPASS << 5),
                  (Reg.CTRL_REG1, ctrl1)]
