@@ -1,0 +1,102 @@
+"""A registry bound to its file: load at start, save after every change, reload, report.
+
+Saved: only the values that differ from their defaults, by name, plus the names this build does
+not know (kept as found, with a warning, so a downgrade or a typo loses nothing). Saving happens
+once per committed write (a PARAM_SET, a whole calibration result, a reset), like ArduPilot's
+save-on-set (reference mavlink.md §5.5). Imports neither `ahrs` nor `mavlink`.
+"""
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+
+from .errors import ParamError
+from .registry import Registry
+from .store import ParamStore, StoreCorrupt
+
+log = logging.getLogger(__name__)
+
+
+@dataclass
+class LoadReport:
+    path: str
+    status: str                                          # "missing", "loaded" or "corrupt"
+    applied: dict[str, float] = field(default_factory=dict)
+    unknown: dict[str, float] = field(default_factory=dict)
+    rejected: dict[str, str] = field(default_factory=dict)   # known name -> why its value was refused
+    aside: str | None = None                             # where a corrupt file was moved
+
+    def summary(self) -> str:
+        if self.status == "missing":
+            return f"parameters: no saved file at {self.path}, using defaults"
+        if self.status == "corrupt":
+            return (f"parameters: {self.path} is unusable and was moved to {self.aside}; "
+                    "starting on defaults")
+        extra = ""
+        if self.unknown:
+            extra += f", {len(self.unknown)} unknown name(s) kept"
+        if self.rejected:
+            extra += f", {len(self.rejected)} value(s) refused"
+        return f"parameters: loaded {len(self.applied)} value(s) from {self.path}{extra}"
+
+
+class Persistence:
+    def __init__(self, registry: Registry, store: ParamStore):
+        self.registry, self.store = registry, store
+        self.unknown: dict[str, float] = {}
+        self.saves = 0
+        self.last_error: str | None = None
+        self._loading = False
+        registry.subscribe_commit(self._on_commit)
+
+    def load(self, notify: bool = False) -> LoadReport:
+        """Read the file into the registry: stored values set, every other value back to default.
+
+        A corrupt file leaves the registry as it is (defaults at start) and is reported. With
+        `notify` (a reload while running) listeners see every value that changed."""
+        try:
+            loaded = self.store.load()
+        except StoreCorrupt as err:
+            log.error("%s; moved to %s; keeping the values in memory", err, err.aside)
+            return LoadReport(str(self.store.path), "corrupt", aside=str(err.aside) if err.aside else None)
+        report = LoadReport(str(self.store.path), "loaded" if loaded.existed else "missing")
+        wanted = {s.name: s.default_held for s in self.registry.specs}
+        unknown: dict[str, float] = {}
+        for name, value in loaded.values.items():
+            if name not in self.registry:
+                unknown[name] = value
+                continue
+            try:
+                wanted[name] = self.registry.spec(name).check(value)
+                report.applied[name] = wanted[name]
+            except ParamError as err:
+                report.rejected[name] = str(err)
+                log.warning("parameters: %s in %s refused (%s); using the default", name, self.store.path, err)
+        if unknown:
+            log.warning("parameters: %s holds names this version does not know, kept as they are: %s",
+                        self.store.path, ", ".join(sorted(unknown)))
+        self._loading = True
+        try:
+            self.registry.set_many(wanted, notify=notify)
+        finally:
+            self._loading = False
+        self.unknown = unknown
+        (log.info if report.status != "corrupt" else log.error)("%s", report.summary())
+        return report
+
+    def save(self) -> None:
+        """Write the non-default values (and the unknown names kept) now; raises OSError."""
+        values = dict(self.unknown)
+        values.update(self.registry.non_defaults())
+        self.store.save(values)
+        self.saves += 1
+        self.last_error = None
+
+    def _on_commit(self, changed) -> None:
+        if self._loading:
+            return
+        try:
+            self.save()
+        except OSError as err:                 # the unit keeps running on the values in memory
+            self.last_error = f"cannot save parameters to {self.store.path}: {err}"
+            log.error("%s", self.last_error)
