@@ -17,7 +17,10 @@ from .. import config
 COMMAND_MODULES = (
     "serve",
     "replay",
+    "params",
     "probe",
+    "monitor",
+    "service",
 )
 
 EXIT_OK, EXIT_FAILURE, EXIT_USAGE = 0, 1, 2
@@ -55,7 +58,8 @@ def main(argv: list[str] | None = None) -> int:
     except config.ConfigError as err:
         print(f"minimu-ahrs: error: {err}", file=sys.stderr)
         return EXIT_USAGE
-    logging.getLogger("minimu-ahrs").info("%s", config.describe(loaded))
+    logging.getLogger("minimu-ahrs").log(logging.INFO if loaded.path else logging.DEBUG, "%s",
+                                         config.describe(loaded))
     try:
         return int(args._run(args))
     except KeyboardInterrupt:
