@@ -47,7 +47,7 @@ class QuaternionSettings:
 
     tau_accel_s: float = 3.0              # accelerometer low-pass in the quasi-inertial frame
     tau_mag_s: float = 15.0               # heading correction time constant
-    tau_bias_s: float = 400.0             # motion bias estimation from inclination (0 = off)
+    tau_bias_s: float = 20.0              # motion bias estimation from inclination (0 = off)
     tau_bias_mag_s: float = 0.0           # ... and from heading corrections (0 = off)
     bias_max_rad_s: float = math.radians(2.0)
     rest_tau_s: float = 0.5               # low-pass used by the rest detector
@@ -128,6 +128,8 @@ class QuaternionFilter:
         self._lp_s2 = [0.0, 0.0, 0.0]
         self._acc_coef_dt = -1.0
         self._acc_coef = (0.0, 0.0, 0.0, 0.0, 0.0)
+        self._mb_s1: list | None = None              # motion bias: LP(R rows x, y) and LP(R·b̂)
+        self._mb_s2: list | None = None
         self._started = False
         # rest detection
         self._rg: Vec3 | None = None                 # low-passed gyro (raw)
@@ -160,7 +162,6 @@ class QuaternionFilter:
         self._mag_reject_t_s = 0.0
         self._mag_disturbed = False
         self._mag_ignored = False
-        self._mag_seen = False
 
     # ---- update -------------------------------------------------------------------------------
     def update(self, t_s: float, gyro_rad_s: Vec3 | None, accel_m_s2: Vec3 | None,
@@ -283,7 +284,8 @@ class QuaternionFilter:
         iy = ay + w * ty + (z * tx - x * tz)
         iz = az + w * tz + (x * ty - y * tx)
         # low-pass in I
-        if self._acc_init_s < s.tau_accel_s:
+        lp_ready = self._acc_init_s >= s.tau_accel_s        # Butterworth running (not the start mean)
+        if not lp_ready:
             n = self._acc_n + 1
             self._acc_n = n
             self._acc_init_s += dt
@@ -341,8 +343,45 @@ class QuaternionFilter:
         if not self._started:
             self._started = True
             return
-        if s.tau_bias_s > 0 and not self._rest and self._acc_init_s >= s.tau_accel_s and dt > 0.0:
-            self._bias_step(2.0 * cx, 2.0 * cy, 0.0, 1.0 / s.tau_bias_s)
+        if s.tau_bias_s > 0 and lp_ready and dt > 0.0:
+            self._motion_bias(2.0 * cx, 2.0 * cy, dt)
+
+    def _motion_bias(self, c_x: float, c_y: float, dt: float) -> None:
+        """Gyro bias from the inclination correction in motion (after VQF §4.3, LMS for Kalman).
+
+        The correction rate -c/dt is the accelerometer low-pass of R·(b - b̂) (R: sensor -> E',
+        horizontal rows). Low-passing R and R·b̂ with the same filter gives the measurement model
+        y = -c/dt + LP(R·b̂) ≈ LP(R)·b, so the error e = y - LP(R)·b̂ and b̂ += dt/tau_bias · LP(R)ᵀe.
+        This keeps the bias observable while the board turns (a plain integral of c is not).
+        """
+        w, x, y, z = _mul(self._qa, self._qg)
+        bx, by, bz = self._bias
+        r00, r01, r02 = 1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - w * z), 2.0 * (x * z + w * y)
+        r10, r11, r12 = 2.0 * (x * y + w * z), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - w * x)
+        vals = (r00, r01, r02, r10, r11, r12, r00 * bx + r01 * by + r02 * bz, r10 * bx + r11 * by + r12 * bz)
+        b0, b1, b2, a1, a2 = self._acc_coef
+        s1, s2 = self._mb_s1, self._mb_s2
+        if s1 is None:
+            self._mb_s1 = [(1.0 - b0) * v for v in vals]
+            self._mb_s2 = [(b2 - a2) * v for v in vals]
+            return
+        out = []
+        for i, v in enumerate(vals):
+            o = b0 * v + s1[i]
+            s1[i] = b1 * v - a1 * o + s2[i]
+            s2[i] = b2 * v - a2 * o
+            out.append(o)
+        if self._rest:
+            return
+        l00, l01, l02, l10, l11, l12, lb0, lb1 = out
+        e0 = -c_x / dt + lb0 - (l00 * bx + l01 * by + l02 * bz)
+        e1 = -c_y / dt + lb1 - (l10 * bx + l11 * by + l12 * bz)
+        k = dt / self.settings.tau_bias_s
+        lim = self.settings.bias_max_rad_s
+        bx += k * (l00 * e0 + l10 * e1)
+        by += k * (l01 * e0 + l11 * e1)
+        bz += k * (l02 * e0 + l12 * e1)
+        self._bias = (min(max(bx, -lim), lim), min(max(by, -lim), lim), min(max(bz, -lim), lim))
 
     def _bias_step(self, cx: float, cy: float, cz: float, k: float) -> None:
         """Integral bias update from a correction rotation vector (rad) in E' (Mahony-style)."""

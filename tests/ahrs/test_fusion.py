@@ -139,19 +139,19 @@ def test_gyro_bias_and_drift_are_estimated():
 
 
 def test_bias_is_estimated_in_motion_without_rests():
-    """Continuous slow tumbling: no rest, so only the motion bias estimation finds the x/y bias.
-
-    The default tau_bias_s (400 s) is slow on purpose (BROAD prefers it); 30 s shows the mechanism
-    within the test's two minutes.
-    """
-    bias = (math.radians(0.4), math.radians(-0.3), 0.0)
-    rec = simulate(Tumble(duration_s=120.0, seed=11, peak_rate_dps=20.0), 120.0,
+    """Continuous tumbling, no rest and no magnetometer: only the motion bias estimation can work."""
+    bias = (math.radians(0.4), math.radians(-0.3), math.radians(0.2))
+    rec = simulate(Tumble(duration_s=150.0, seed=11, peak_rate_dps=60.0), 150.0,
                    SensorModel(gyro_bias_rad_s=bias, mag_hz=0.0), seed=12)
-    f = make_filter(tau_bias_s=30.0)
-    run(f, rec, every=100)
-    est = f.bias_rad_s
-    assert max(abs(math.degrees(est[i] - bias[i])) for i in range(3)) < 0.05
+    f = make_filter()
+    out = run(f, rec, every=50)
     assert not f.at_rest
+    est = f.bias_rad_s
+    assert max(abs(math.degrees(est[i] - bias[i])) for i in range(3)) < 0.06
+    worst = max(inclination_deg(q, qt) for _, q, qt in out[len(out) // 2:])
+    off = run(make_filter(tau_bias_s=0.0), rec, every=50)
+    worst_off = max(inclination_deg(q, qt) for _, q, qt in off[len(off) // 2:])
+    assert worst < 1.0 and worst_off > 2.0 * worst
 
 
 def test_true_north_adds_declination_to_heading():
