@@ -21,6 +21,8 @@ COMMAND_MODULES = (
     "probe",
     "monitor",
     "service",
+    "report",
+    "reproduce",
 )
 
 EXIT_OK, EXIT_FAILURE, EXIT_USAGE = 0, 1, 2
