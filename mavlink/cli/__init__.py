@@ -17,7 +17,6 @@ from .. import config
 COMMAND_MODULES = (
     "serve",
     "replay",
-    "params",
     "probe",
     "monitor",
     "service",
