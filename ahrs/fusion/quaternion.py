@@ -16,13 +16,16 @@ simplified where noted). The orientation is split in three parts,
   tilts the attitude. δ follows the field's horizontal direction with time constant
   `tau_mag_s`. A field whose norm or dip departs from the learned reference is rejected
   (gyro-only heading) for up to `mag_reject_max_s`; a new, consistent field is accepted after
-  `mag_new_s` of rotation (VQF §4.4).
+  `mag_new_s` of rotation (VQF's disturbance rejection). Beyond VQF, the first reference may
+  also be learned during a rest (`mag_ref_at_rest`), where the heading starts from that field anyway.
 
-Gyro bias (simplification of VQF's Kalman filter): at rest (gyro and accelerometer close to their
-low-passed values for `rest_min_s`) the bias follows the low-passed gyro; in motion it integrates
-the corrections (inclination from the accelerometer, heading from an undisturbed magnetometer),
-mapped back into the sensor frame, with time constant `tau_bias_s` (Mahony et al. 2008's integral
-term). It is clipped to `bias_max_rad_s`.
+Gyro bias (VQF's rest and motion bias estimation, with a least-mean-squares step in place of its Kalman filter): at rest
+(gyro and accelerometer close to their low-passed values for `rest_min_s`) the bias follows the
+low-passed gyro, averaged in blocks that count only once the rest has lasted one block longer; in
+motion the inclination correction rate is compared with the low-passed R·b̂ and LP(R) (the same
+Butterworth as the accelerometer), which keeps the horizontal bias observable while the board
+turns (`tau_bias_s`). Optionally (`tau_bias_mag_s`, off by default) undisturbed heading
+corrections feed the vertical bias. The bias is clipped to `bias_max_rad_s`.
 
 Start: the first accelerometer sample sets the inclination and the first magnetometer sample the
 heading; both are then averaged (growing window) until their time constants are reached, so the
@@ -220,7 +223,7 @@ class QuaternionFilter:
         self._qg = (w * r, x * r, y * r, z * r)
 
     def _rest_step(self, dt: float) -> None:
-        """Rest detection (VQF §4.3) and the bias update at rest."""
+        """Rest detection (as VQF) and the bias update at rest."""
         s = self.settings
         rg = self._rg
         if (self._rest_gyro_dev2 < s.rest_gyro_th_rad_s ** 2 and self._rest_acc_dev2 < s.rest_accel_th_m_s2 ** 2
@@ -347,7 +350,7 @@ class QuaternionFilter:
             self._motion_bias(2.0 * cx, 2.0 * cy, dt)
 
     def _motion_bias(self, c_x: float, c_y: float, dt: float) -> None:
-        """Gyro bias from the inclination correction in motion (after VQF §4.3, LMS for Kalman).
+        """Gyro bias from the inclination correction in motion (VQF's measurement model, LMS for Kalman).
 
         The correction rate -c/dt is the accelerometer low-pass of R·(b - b̂) (R: sensor -> E',
         horizontal rows). Low-passing R and R·b̂ with the same filter gives the measurement model
@@ -449,7 +452,7 @@ class QuaternionFilter:
             self._bias_step(0.0, 0.0, step, 1.0 / s.tau_bias_mag_s)
 
     def _mag_disturbance(self, dt: float, norm: float, dip: float, k: float) -> float:
-        """Norm/dip test against a learned reference (VQF §4.4); returns the heading gain to use."""
+        """Norm/dip test against a learned reference (as VQF); returns the heading gain to use."""
         s = self.settings
         kc = self._k_cur
         if self._mag_cand_norm < 0.0:               # first sample
