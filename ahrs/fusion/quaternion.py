@@ -17,10 +17,11 @@ simplified where noted). The orientation is split in three parts,
   `tau_mag_s`. A field whose norm or dip departs from the learned reference is rejected
   (gyro-only heading) for up to `mag_reject_max_s`; a new, consistent field is accepted after
   `mag_new_s` of rotation (VQF's disturbance rejection). Beyond VQF, the first reference may
-  also be learned during a rest (`mag_ref_at_rest`), where the heading starts from that field anyway.
+  also be learned during a rest (`mag_ref_at_rest`), where the heading starts from that field
+  anyway.
 
-Gyro bias (VQF's rest and motion bias estimation, with a least-mean-squares step in place of its Kalman filter): at rest
-(gyro and accelerometer close to their low-passed values for `rest_min_s`) the bias follows the
+Gyro bias (VQF's rest and motion bias estimation, a least-mean-squares step in place of its
+Kalman filter): at rest (gyro and accelerometer close to their low-passed values for `rest_min_s`) the bias follows the
 low-passed gyro, averaged in blocks that count only once the rest has lasted one block longer; in
 motion the inclination correction rate is compared with the low-passed R·b̂ and LP(R) (the same
 Butterworth as the accelerometer), which keeps the horizontal bias observable while the board
