@@ -21,8 +21,8 @@ simplified where noted). The orientation is split in three parts,
   anyway.
 
 Gyro bias (VQF's rest and motion bias estimation, a least-mean-squares step in place of its
-Kalman filter): at rest (gyro and accelerometer close to their low-passed values for `rest_min_s`) the bias follows the
-low-passed gyro, averaged in blocks that count only once the rest has lasted one block longer; in
+Kalman filter): at rest (gyro and accelerometer close to their low-passed values for
+`rest_min_s`) the bias follows the low-passed gyro, averaged in blocks that count only once the rest has lasted one block longer; in
 motion the inclination correction rate is compared with the low-passed R·b̂ and LP(R) (the same
 Butterworth as the accelerometer), which keeps the horizontal bias observable while the board
 turns (`tau_bias_s`). Optionally (`tau_bias_mag_s`, off by default) undisturbed heading
