@@ -13,6 +13,8 @@ from params.registry import Registry
 from params.store import ParamStore
 
 from . import connect, ftp, param_protocol, settings, stream_control
+from .calibration import CalSettings
+from .calibration import install as install_calibration
 from .links import Link
 from .sampler import Sampler
 from .service import Service
@@ -22,6 +24,7 @@ from .service import Service
 class UnitOptions:
     """Choices made on the command line (not parameters)."""
     state_dir: str | None = None          # where parameters are persisted; None = in memory only
+    calibration: CalSettings | None = None   # calibration windows/time-outs; None = the defaults
 
 
 def build_unit(board, clock: Clock, links: list[Link], registry: Registry | None = None,
@@ -39,4 +42,5 @@ def build_unit(board, clock: Clock, links: list[Link], registry: Registry | None
     ftp.install(service)
     connect.install(service)
     stream_control.install(service)
+    install_calibration(service, options.calibration)
     return service

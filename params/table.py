@@ -166,6 +166,11 @@ TABLE: tuple[ParamSpec, ...] = (
     *_group("streams",
             ParamSpec("SR_STREAM_REQ", I, 1, 0, 1, "", "REQUEST_DATA_STREAM from ground stations: 1 "
                       "honour it on the link it came on, 0 ignore it (SET_MESSAGE_INTERVAL always works)")),
+    # -- calibration narration (mavlink.md §6.f; issue 8, mavlink/calibration/narration.py) ------- 51
+    *_group("calibration",
+            ParamSpec("CAL_NARRATE", I, 0, 0, 1, "", "1: narrate calibrations with PX4's [cal] STATUSTEXTs "
+                      "(MAVSDK, QGC's PX4 page) and detect accelerometer poses without confirmation; "
+                      "always on with MAV_PROFILE 2")),
 )
 
 BY_NAME: dict[str, ParamSpec] = {spec.name: spec for spec in TABLE}
