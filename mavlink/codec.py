@@ -14,10 +14,14 @@ Message = mavlink2.MAVLink_message
 
 
 class Encoder:
-    """Packs messages with our system/component id and one sequence counter for all links."""
+    """Packs messages with our system/component id and one sequence counter for all links.
+
+    `signer` (mavlink/signing.py `Signing`, installed by signing.install) signs every frame
+    while a key is in force: `signer.stamp(mav)` sets pymavlink's key and timestamp per pack."""
 
     def __init__(self, sysid: int, compid: int):
         self.mav = mavlink2.MAVLink(None, srcSystem=sysid, srcComponent=compid)
+        self.signer = None
 
     @property
     def sysid(self) -> int:
@@ -28,11 +32,16 @@ class Encoder:
         return self.mav.srcComponent
 
     def encode(self, msg: Message) -> bytes:
+        if self.signer is not None:
+            self.signer.stamp(self.mav)
         return msg.pack(self.mav)
 
 
 class Decoder:
-    """One per peer stream: turns bytes into messages, dropping garbage and bad CRCs."""
+    """One per peer stream: turns bytes into messages, dropping garbage and bad CRCs.
+
+    It holds no signing key, so pymavlink parses signed frames without judging them; the
+    service's `admit` hook (mavlink/signing.py) judges each frame (reference §7.2 caveat)."""
 
     def __init__(self):
         self.mav = mavlink2.MAVLink(None)

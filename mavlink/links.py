@@ -63,6 +63,8 @@ class Link:
 
     spec: LinkSpec
     bytes_per_s: float | None = None      # a byte budget, for serial links
+    secure: bool = False                  # physically trusted (USB, loopback): signing.py accepts
+                                          # unsigned traffic and SETUP_SIGNING only here
 
     def fileno(self) -> int:
         raise NotImplementedError

@@ -20,6 +20,7 @@ The API other modules use (installed from `unit.build_unit` through `install(ser
   service.reply(inbound, msg), service.broadcast(msg)
   service.sent_listeners.append(fn(SentEvent))     instrumentation (bench/bench_service.py)
   service.add_periodic(fn(now_s) -> next_s | None) work paced from the loop (param_protocol.py)
+  service.admit = fn(state, peer, msg) -> bool    a gate before handlers (signing.py), None = all
 """
 from __future__ import annotations
 
@@ -119,6 +120,7 @@ class Service:
         self.sent: dict[str, int] = {}
         self.sent_listeners: list[Callable[[SentEvent], None]] = []
         self._periodic: list[Callable[[float], float | None]] = []
+        self.admit: Callable[[LinkState, Hashable, Message], bool] | None = None
         self.builders: dict[str, Callable[[], Message | None]] = {
             "HEARTBEAT": self._heartbeat, "ATTITUDE": self._attitude,
             "ATTITUDE_QUATERNION": self._attitude_quaternion, "VFR_HUD": self._vfr_hud,
@@ -338,6 +340,8 @@ class Service:
         for msg in state.decoder(peer).feed(data):
             handler = self.handlers.get(msg.get_type())
             if handler is None or not self.addressed_to_us(msg):
+                continue
+            if self.admit is not None and not self.admit(state, peer, msg):
                 continue
             try:
                 handler(Inbound(state.link, peer, msg))
