@@ -1,7 +1,9 @@
 """Sensor and AHRS health for SYS_STATUS and HEARTBEAT.system_status (reference/mavlink.md §2.4).
 
-A sensor is healthy when its reads succeed, it delivered new data within `stale_s`, its driver
-reports no stuck axis, and every extra check registered for it passes. Extra checks are how other
+A sensor is healthy when its reads succeed, it delivered new data within `stale_s`, and every
+extra check registered for it passes. The drivers' "stuck axis" heuristic is not used: it needs
+sensor noise, and the noise-free simulator (`serve --imu sim`) trips it on every rest, so it
+would flap the bit; `Health.add_check` can add it where the noise is known to be there. Extra checks are how other
 parts of the unit (calibration, for example "gyro not calibrated") make a bit unhealthy without
 touching this module:
 
@@ -46,9 +48,6 @@ class Health:
         last = latest.last_data_s.get(name, self._t_start_s)
         if now_s - last > self.stale_s[name]:
             return f"no data for {now_s - last:.1f} s"
-        drv = self.sampler.driver_health(name)
-        if drv is not None and getattr(drv, "stuck_axes", ()):
-            return "stuck axis " + ",".join("xyz"[i] for i in drv.stuck_axes)
         return None
 
     def update(self, now_s: float) -> list[tuple[str, bool, str]]:

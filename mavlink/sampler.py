@@ -62,10 +62,18 @@ class Sampler:
             self.latest.errors.pop(name, None)
         return value
 
-    def poll(self) -> int:
-        """Read what the sensors have now; returns the number of gyro samples fused."""
+    def poll(self, gyro_first: bool = False) -> int:
+        """Read what the sensors have now; returns the number of gyro samples fused.
+
+        With `gyro_first`, a poll that finds no new gyro sample on a working gyro stops there: the
+        accelerometer and magnetometer keep their data for the next poll, so each of their samples
+        is fused with the gyro sample read with it (the grouping mavlink/tlog.py replays) and an
+        early poll costs one bus read.
+        """
         gyros = self._read("gyro", self.board.read_gyro) or []
         t_read_s = self.clock.now_s() if self.clock is not None else float("nan")
+        if gyro_first and not gyros and "gyro" in self.latest.healthy:
+            return 0
         accel = self._read("accel", self.board.read_accel)
         mag = self._read("mag", self.board.read_mag)
         latest, models = self.latest, self.models

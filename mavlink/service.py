@@ -363,7 +363,9 @@ class Service:
 
     # -- the loop ------------------------------------------------------------------------------
     def _poll(self, now_s: float) -> bool:
-        n = self.sampler.poll()
+        # Early polls look at the gyro only; once they keep missing, read everything (a dead
+        # gyro must not hide the other sensors).
+        n = self.sampler.poll(gyro_first=self._empty_polls < POLL_RETRIES)
         period = self.sampler.period_s
         if n:
             self._empty_polls = 0

@@ -74,7 +74,10 @@ def sys_status(present: set[str], enabled: set[str], healthy: set[str], load_per
     battery unknown (UINT16_MAX mV, -1 cA, -1 %), `errors_comm` = frames dropped on receive."""
     def bits(names: set[str]) -> int:
         return sum(SENSOR_BITS[n] for n in names)
-    return M.MAVLink_sys_status_message(bits(present), bits(enabled), bits(healthy & present),
+    # GEOFENCE: not present, but its health bit set ("1 = OK", meaningless for an absent sensor,
+    # as ArduPilot does): MAVProxy's fence module says "fence breach" otherwise (clients.md §3.2).
+    health = bits(healthy & present) | M.MAV_SYS_STATUS_GEOFENCE
+    return M.MAVLink_sys_status_message(bits(present), bits(enabled), health,
                                         max(0, min(1000, load_permille)),
                                         65535, -1, -1, 0, min(errors_comm, 65535), 0, 0, 0, 0)
 

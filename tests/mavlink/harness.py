@@ -79,3 +79,30 @@ def collect(conn: mavutil.mavfile, msg_type: str, count: int, timeout_s: float =
         if msg is not None:
             out.append(msg)
     return out
+
+
+NAN = float("nan")
+
+
+def send_command(conn: mavutil.mavfile, command: int, *params: float, target: tuple[int, int] = (1, 1),
+                 confirmation: int = 0) -> None:
+    """COMMAND_LONG with up to 7 params; the rest are NaN ("not set"), as MAVSDK sends them."""
+    p = list(params) + [NAN] * (7 - len(params))
+    conn.mav.command_long_send(target[0], target[1], command, confirmation, *p)
+
+
+def wait_ack(conn: mavutil.mavfile, command: int, timeout_s: float = 5.0):
+    """The next COMMAND_ACK for `command` (fails the test if none comes)."""
+    import time
+    deadline = time.monotonic() + timeout_s
+    while (left := deadline - time.monotonic()) > 0:
+        ack = conn.recv_match(type="COMMAND_ACK", blocking=True, timeout=left)
+        if ack is not None and ack.command == command:
+            return ack
+    raise AssertionError(f"no COMMAND_ACK for command {command} in {timeout_s} s")
+
+
+def rate_hz(msgs, field: str = "time_boot_ms", per_s: float = 1000.0) -> float:
+    """Message rate from the messages' own time stamps (never the wall clock)."""
+    t = [getattr(m, field) for m in msgs]
+    return (len(t) - 1) / ((t[-1] - t[0]) / per_s)
