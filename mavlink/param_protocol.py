@@ -14,7 +14,7 @@
 - Every change, for any reason (a set, a calibration result, a reset, a reload), is broadcast as
   PARAM_VALUE (§5.3 "Change notification").
 - MAV_CMD_PREFLIGHT_STORAGE (§5.5): p1 0 reload from the file, 1 save now, 2 and 4 reset all to
-  defaults, 3 reset the calibration results; values are saved on every change anyway.
+  defaults, 3 reset the calibration results (settings.CALIBRATION_RESULTS); values are saved on every change anyway.
 """
 from __future__ import annotations
 
@@ -28,6 +28,7 @@ from params.errors import ParamError, ParamOutOfRange, UnknownParam
 from params.persistence import Persistence
 
 from .codec import M
+from .settings import CALIBRATION_RESULTS
 
 log = logging.getLogger(__name__)
 
@@ -62,7 +63,9 @@ class ParamProtocol:
         service.handlers["PARAM_SET"] = self.on_set
         service.register_command(M.MAV_CMD_PREFLIGHT_STORAGE, self.on_storage)
         service.add_periodic(self.pump)
-        self.registry.subscribe(self._on_change)
+        # After the file is saved and the value applied (the commit listeners installed before
+        # this one), so the PARAM_VALUE says what is in force.
+        self.registry.subscribe_commit(self._on_commit)
 
     # -- messages ------------------------------------------------------------------------------
     def value_message(self, index: int):
@@ -80,8 +83,9 @@ class ParamProtocol:
     def _tell(self, text: str, severity: int = M.MAV_SEVERITY_WARNING) -> None:
         self.service.send_statustext(text, severity)
 
-    def _on_change(self, spec, value: float) -> None:
-        self.service.broadcast(self.value_message(self.registry.index(spec.name)))
+    def _on_commit(self, changed) -> None:
+        for spec in changed:
+            self.service.broadcast(self.value_message(self.registry.index(spec.name)))
 
     # -- list ----------------------------------------------------------------------------------
     def on_request_list(self, inbound) -> None:
@@ -143,7 +147,8 @@ class ParamProtocol:
         try:
             index = self._lookup(name, m.param_index)
         except UnknownParam as err:
-            self._tell(f"param read: {err}")
+            self._tell(f"No parameter {name}" if m.param_index == INDEX_BY_NAME else
+                       f"No parameter at index {m.param_index}")
             self._error(inbound, name, m.param_index, M.MAV_PARAM_ERROR_DOES_NOT_EXIST)
             return
         self.service.reply(inbound, self.value_message(index))
@@ -153,7 +158,7 @@ class ParamProtocol:
         m = inbound.msg
         name = _name(m.param_id)
         if name not in self.registry:
-            self._tell(f"param set: no parameter named {name}")
+            self._tell(f"No parameter named {name}")
             self._error(inbound, name, INDEX_BY_NAME, M.MAV_PARAM_ERROR_DOES_NOT_EXIST)
             return
         spec, index = self.registry.spec(name), self.registry.index(name)
@@ -163,7 +168,7 @@ class ParamProtocol:
             held = self.registry.set(name, value)
         except ParamError as err:
             # Always answer with the value in force (§5.3), and say why (clients.md §0.5).
-            self._tell(f"param set refused: {err}")
+            self._tell(str(err))                  # short: one STATUSTEXT chunk (<= 50 bytes)
             code = M.MAV_PARAM_ERROR_VALUE_OUT_OF_RANGE if isinstance(err, ParamOutOfRange) else PARAM_ERROR_TYPE_MISMATCH
             self._error(inbound, name, index, code)
             self.service.broadcast(self.value_message(index))
@@ -183,7 +188,7 @@ class ParamProtocol:
         action = int(action)
         if action in (RESET_FACTORY, RESET_ALL, RESET_SENSOR):
             names = None if action != RESET_SENSOR else [s.name for s in self.registry.specs
-                                                         if s.group == "calibration"]
+                                                         if s.name in CALIBRATION_RESULTS]
             changed = self.registry.reset(names)
             self._tell(f"parameters: {len(changed)} reset to defaults", M.MAV_SEVERITY_INFO)
             if any(self.registry.spec(n).reboot for n in changed):

@@ -166,6 +166,11 @@ MODEL_PARAMS = frozenset(
     + [f"CAL_ACC_{rc}" for rc in ACC_OFFDIAG] + ["AHRS_GYRO_TH", "AHRS_FILTER"])
 
 
+# Every calibration *result* (what MAV_CMD_PREFLIGHT_STORAGE p1 = 3 resets); not the settings
+# that say how results are used (AHRS_GYRO_TH) or how a calibration talks (CAL_NARRATE).
+CALIBRATION_RESULTS = (MODEL_PARAMS - {"AHRS_GYRO_TH", "AHRS_FILTER"}) | {"AHRS_TRIM_X", "AHRS_TRIM_Y"}
+
+
 def filter_params(name: str) -> frozenset[str]:
     extra = {"AHRS_GYRO_TH", "CAL_GYR_TH_X", "CAL_GYR_TH_Y", "CAL_GYR_TH_Z"} if name == "paper" else set()
     return frozenset(FILTER_PARAMS[name].values()) | extra | {"AHRS_FILTER"}

@@ -34,7 +34,7 @@ def build_unit(board, clock: Clock, links: list[Link], registry: Registry | None
     persistence = None
     if options.state_dir:                 # loaded before anything reads a parameter
         persistence = Persistence(registry, ParamStore(options.state_dir))
-        persistence.load()
+        persistence.load(keep=registry.non_defaults())   # values already set (command line) win
     sampler = Sampler(board, settings.build_filter(registry), settings.sensor_models(registry), clock=clock)
     service = Service(sampler, clock, registry, links)
     settings.install(service)

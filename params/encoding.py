@@ -45,7 +45,7 @@ def from_wire(spec: ParamSpec, param_value: float, param_type: int) -> float:
     if fmt is None:
         raise ParamTypeError(f"{spec.name}: {type_name(param_type)} cannot be set; send REAL32")
     if spec.kind is not Kind.INT:
-        raise ParamTypeError(f"{spec.name} is a float parameter; send REAL32, not {type_name(param_type)}")
+        raise ParamTypeError(f"{spec.name}: send REAL32, not {type_name(param_type)}")
     v = float(param_value)
     if math.isfinite(v) and v == round(v):
         return v                                           # C-cast

@@ -2,15 +2,15 @@
 
 Reference mavlink.md §5.7: one `NAME VALUE` per line; `#` comments and blank lines skipped;
 commas read as spaces (Mission Planner's `NAME,VALUE`); `0x` hex accepted; exactly two fields.
-We write `%-16s` names and values with 9 significant digits (float32 round-trips exactly;
-MAVProxy's own `%f` would cut small calibration values to 6 decimals). Pure text in, text out.
+We write `%-16s` names and the shortest value that reads back as the same float32 (MAVProxy's own
+`%f` would cut small calibration values to 6 decimals). Pure text in, text out.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 from typing import Iterable
 
-from .table import Kind, ParamSpec
+from .table import Kind, ParamSpec, f32_repr
 
 # Names MAVProxy/pymavlink never load from a file (mavparm.py `exclude_load`, mavlink.md §5.7).
 EXCLUDED = frozenset({"SYSID_SW_MREV", "SYS_NUM_RESETS", "ARSPD_OFFSET", "GND_ABS_PRESS", "GND_TEMP",
@@ -18,9 +18,9 @@ EXCLUDED = frozenset({"SYSID_SW_MREV", "SYS_NUM_RESETS", "ARSPD_OFFSET", "GND_AB
 
 
 def format_value(spec: ParamSpec | None, value: float) -> str:
-    if (spec is not None and spec.kind is Kind.INT) or float(value).is_integer():
+    if spec is not None and spec.kind is Kind.INT:
         return str(int(value))
-    return f"{value:.9g}"
+    return f32_repr(value)
 
 
 def render_parm(items: Iterable[tuple[ParamSpec, float]], header: str = "") -> str:

@@ -44,16 +44,20 @@ class Persistence:
     def __init__(self, registry: Registry, store: ParamStore):
         self.registry, self.store = registry, store
         self.unknown: dict[str, float] = {}
+        # Names held at a value given for this run only (command line): saving writes what the file
+        # had for them (None: nothing) until they are changed while running.
+        self.pinned: dict[str, float | None] = {}
         self.saves = 0
         self.last_error: str | None = None
         self._loading = False
         registry.subscribe_commit(self._on_commit)
 
-    def load(self, notify: bool = False) -> LoadReport:
+    def load(self, notify: bool = False, keep: dict[str, float] | None = None) -> LoadReport:
         """Read the file into the registry: stored values set, every other value back to default.
 
         A corrupt file leaves the registry as it is (defaults at start) and is reported. With
-        `notify` (a reload while running) listeners see every value that changed."""
+        `notify` (a reload while running) listeners see every value that changed. `keep`: values
+        that win over the file for this run (command-line overrides) without being saved."""
         try:
             loaded = self.store.load()
         except StoreCorrupt as err:
@@ -75,12 +79,15 @@ class Persistence:
         if unknown:
             log.warning("parameters: %s holds names this version does not know, kept as they are: %s",
                         self.store.path, ", ".join(sorted(unknown)))
+        for name, value in (keep or {}).items():
+            self.pinned[name] = loaded.values.get(name)
+            wanted[name] = value
         self._loading = True
         try:
             self.registry.set_many(wanted, notify=notify)
         finally:
             self._loading = False
-        self.unknown = unknown
+        self.unknown = report.unknown = unknown
         (log.info if report.status != "corrupt" else log.error)("%s", report.summary())
         return report
 
@@ -88,6 +95,10 @@ class Persistence:
         """Write the non-default values (and the unknown names kept) now; raises OSError."""
         values = dict(self.unknown)
         values.update(self.registry.non_defaults())
+        for name, stored in self.pinned.items():
+            values.pop(name, None)
+            if stored is not None:
+                values[name] = stored
         self.store.save(values)
         self.saves += 1
         self.last_error = None
@@ -95,6 +106,8 @@ class Persistence:
     def _on_commit(self, changed) -> None:
         if self._loading:
             return
+        for spec in changed:
+            self.pinned.pop(spec.name, None)
         try:
             self.save()
         except OSError as err:                 # the unit keeps running on the values in memory

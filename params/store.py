@@ -2,7 +2,7 @@
 
 Format: one JSON object `{"format": FORMAT, "version": 1, "params": {NAME: value, ...}}`. JSON so
 that a truncated file can never parse as a shorter valid one (a `.parm` text cut mid-number
-could); floats are written with repr, so every float32 value round-trips exactly.
+could); numbers are written as the shortest text that reads back as the same float32.
 
 Writing (crash safety): temporary file in the same directory → write → flush → fsync →
 os.replace over the old file → fsync the directory. A crash or power cut at any moment leaves
@@ -21,6 +21,8 @@ import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Mapping
+
+from .table import f32_repr
 
 log = logging.getLogger(__name__)
 
@@ -131,8 +133,8 @@ def fsync_directory(directory: Path) -> None:
 
 
 def render(values: Mapping[str, float]) -> bytes:
-    body = {name: (int(v) if float(v).is_integer() and abs(v) < 2 ** 53 else float(v))
-            for name, v in values.items()}
+    # The shortest text that reads back as the same float32 (table.f32_repr): 0.95, not 0.9499999881.
+    body = {name: json.loads(f32_repr(v)) for name, v in values.items()}
     doc = {"format": FORMAT, "version": VERSION, "params": body}
     return (json.dumps(doc, indent=1, allow_nan=False) + "\n").encode()
 

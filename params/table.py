@@ -31,6 +31,23 @@ def f32(x: float) -> float:
     return struct.unpack("<f", struct.pack("<f", x))[0]
 
 
+def f32_repr(x: float) -> str:
+    """The shortest decimal that reads back as the same float32 (0.95, not 0.949999988)."""
+    if float(x).is_integer() and abs(x) < 2 ** 53:
+        return str(int(x))
+    try:
+        exact = f32(x) == x
+    except OverflowError:
+        exact = False
+    if not exact:
+        return repr(float(x))                     # not a float32 value: keep every digit
+    for digits in range(6, 10):
+        text = f"{x:.{digits}g}"
+        if f32(float(text)) == f32(x):
+            return text
+    return repr(x)
+
+
 @dataclass(frozen=True)
 class ParamSpec:
     name: str
@@ -41,7 +58,7 @@ class ParamSpec:
     unit: str            # one of UNITS
     doc: str
     reboot: bool = False
-    group: str = ""      # one of GROUPS (docs, and MAV_CMD_PREFLIGHT_STORAGE p1=3 resets "calibration")
+    group: str = ""      # one of GROUPS (docs and metadata)
 
     def check(self, value: float) -> float:
         """The value as this parameter holds it (float32), or a ParamError saying why it is refused."""
@@ -51,7 +68,7 @@ class ParamSpec:
         if not math.isfinite(v):
             raise ParamTypeError(f"{self.name}: {v} is not a finite number")
         if self.kind is Kind.INT and v != round(v):
-            raise ParamTypeError(f"{self.name} is an integer setting; {v:g} is not an integer")
+            raise ParamTypeError(f"{self.name}: {v:g} is not an integer")
         try:
             held = f32(v)
         except OverflowError:
@@ -124,7 +141,7 @@ TABLE: tuple[ParamSpec, ...] = (
                       "low-pass time constant"),
             ParamSpec("AHRS_QF_TAU_MAG", F, 15.0, 0.5, 1000.0, "s", "quaternion filter: heading "
                       "correction time constant"),
-            ParamSpec("AHRS_QF_TAU_BIAS", F, 400.0, 0.0, 10000.0, "s", "quaternion filter: gyro bias "
+            ParamSpec("AHRS_QF_TAU_BIAS", F, 20.0, 0.0, 10000.0, "s", "quaternion filter: gyro bias "
                       "estimation in motion, time constant (0 = off)"),
             ParamSpec("AHRS_QF_BIAS_MAX", F, 2.0 * DEG, 0.0, 0.5, "rad/s", "quaternion filter: largest "
                       "gyro bias it may estimate"),

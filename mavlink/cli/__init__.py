@@ -17,6 +17,7 @@ from .. import config
 COMMAND_MODULES = (
     "serve",
     "replay",
+    "params",
     "probe",
     "monitor",
     "service",

@@ -32,6 +32,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "px4 (compid 1, PX4 heartbeat, for MAVSDK's calibration plugin)")
     p.add_argument("--sysid", type=int, metavar="N", help="MAVLink system id (parameter SYSID_THISMAV)")
     p.add_argument("--compid", type=int, metavar="N", help="MAVLink component id (parameter MAV_COMPID)")
+    p.add_argument("--state-dir", metavar="DIR", default=None,
+                   help="where parameters and calibration results are kept (default $STATE_DIRECTORY "
+                        "under systemd, else ~/.local/state/minimu-ahrs; 'none' keeps them in memory)")
     p.add_argument("--record", metavar="FILE.tlog",
                    help="also record raw samples and outputs to a MAVLink telemetry log (replay it with "
                         "`minimu-ahrs replay --input FILE.tlog`, or read it with mavlogdump.py/MAVExplorer)")
@@ -49,6 +52,16 @@ def identity_overrides(args: argparse.Namespace) -> dict[str, float]:
     return out
 
 
+def state_dir_option(args: argparse.Namespace) -> str | None:
+    """The --state-dir to use (None = in memory); the file loaded is logged by params.persistence."""
+    from params.store import default_state_dir
+    chosen = getattr(args, "state_dir", None)
+    if chosen is not None and chosen.lower() == "none":
+        log.warning("parameters are kept in memory only (--state-dir none)")
+        return None
+    return chosen or str(default_state_dir())
+
+
 def run(args: argparse.Namespace) -> int:
     clock = MonotonicClock()
     registry = Registry()
@@ -59,7 +72,7 @@ def run(args: argparse.Namespace) -> int:
     log.info("board %s on %s: gyro %s, accel %s, mag %s", board.info.version, args.imu,
              board.info.gyro, board.info.accel, board.info.mag)
     links = [open_link(spec, clock) for spec in specs]
-    service = build_unit(board, clock, links, registry, UnitOptions())
+    service = build_unit(board, clock, links, registry, UnitOptions(state_dir=state_dir_option(args)))
     if getattr(args, "record", None):
         from ..tlog import Recorder
         Recorder(service, args.record)
