@@ -21,6 +21,8 @@ from ahrs.errors import CalibrationFailed
 from ..codec import M
 from .runner import Flow
 
+MAV_RESULT_CANCELLED = getattr(M, "MAV_RESULT_CANCELLED", 6)   # missing from pymavlink 2.4.x dialects
+
 
 class SessionFlow(Flow):
     title = ""                       # "Gyro", "Level", ... for the STATUSTEXTs
@@ -74,7 +76,7 @@ class SessionFlow(Flow):
         self.session.cancel()
         self.cal.text(f"{self.title} calibration cancelled", M.MAV_SEVERITY_WARNING)
         self.cal.narrator.cancelled()
-        self.request.ack(M.MAV_RESULT_CANCELLED)
+        self.request.ack(MAV_RESULT_CANCELLED)
         self.end()
 
     # -- internals ----------------------------------------------------------------------------

@@ -180,3 +180,68 @@ def test_accel_six_pose_recovers_injected_errors(bench, confirm):
     tilt_after, _ = b.attitude_error_deg()
     print(f"accel six-pose ({confirm}): {err}; tilt error {tilt_before:.2f}° -> {tilt_after:.2f}°")
     assert tilt_after < 0.3 < tilt_before
+
+
+# -- compass, 3-D (DO_START_MAG_CAL) -------------------------------------------------------------
+# The filter follows a new model quickly. Magnetic-disturbance rejection off: it learned the
+# uncalibrated field's norm and dip, so it would take the corrected field for a disturbance.
+FAST_HEADING = {"AHRS_QF_TAU_MAG": 1.0, "AHRS_QF_TAU_ACC": 1.0, "AHRS_QF_MAG_REJ": 0}
+
+
+@pytest.fixture
+def mag_bench():
+    from params.registry import Registry
+    gcs = gcs_listening()
+    with running_unit([f"udpout:127.0.0.1:{gcs_port(gcs)}"], motion=Still(sensor_q(TILTED)),
+                      errors=ErrorModel.typical(SEED), seed=SEED, registry=Registry(values=FAST_HEADING),
+                      options=UnitOptions(calibration=FAST)) as unit:
+        collect(gcs, "HEARTBEAT", 1)
+        yield Bench(unit, gcs)
+    gcs.close()
+
+
+def mag_errors_mgauss(registry, errors) -> dict[str, float]:
+    from mavlink.settings import mag_model
+    e = errors.mag
+    ofs_truth = -1e3 * np.asarray(e.hard_iron_gauss)           # ArduPilot COMPASS_OFS = −hard iron
+    ofs = np.array([registry.get(f"COMPASS_OFS_{a}") for a in "XYZ"])
+    s = np.asarray(mag_model(registry.values()).soft_iron) @ np.asarray(e.soft_iron)
+    s /= np.cbrt(np.linalg.det(s))                               # the fit keeps det(S) = 1
+    return {"offset_mgauss": float(np.abs(ofs - ofs_truth).max()), "soft_iron": float(np.abs(s - np.eye(3)).max())}
+
+
+def test_compass_3d_start_progress_report_accept(mag_bench):
+    b = mag_bench
+    b.wait_clock(b.unit.clock.now_s() + 3.0)
+    _, heading_before = b.attitude_error_deg()
+    b.command(M.MAV_CMD_DO_START_MAG_CAL, 0, 0, 1, 0, target=(1, 0))          # as MAVProxy `magcal start`
+    assert b.ack(M.MAV_CMD_DO_START_MAG_CAL).result == M.MAV_RESULT_ACCEPTED
+    t_done = b.loop.call(lambda: b.op.tumble(90.0, seed=SEED, peak_rate_dps=240.0))
+    assert M.MAV_STATE_CALIBRATING in b.statuses(2)
+    first, progress, report = None, [], None
+    deadline = time.monotonic() + 90.0
+    while report is None and time.monotonic() < deadline:
+        m = b.recv(["MAG_CAL_PROGRESS", "MAG_CAL_REPORT"], 1.0)
+        if m is None:
+            continue
+        first = first or m.get_type()
+        if m.get_type() == "MAG_CAL_PROGRESS":
+            progress.append(m)
+        else:
+            report = m
+    assert first == "MAG_CAL_PROGRESS" and report is not None, b.texts[-5:]
+    assert report.cal_status == M.MAG_CAL_SUCCESS and report.autosaved == 1, report
+    assert {p.cal_status for p in progress} >= {M.MAG_CAL_RUNNING_STEP_ONE, M.MAG_CAL_RUNNING_STEP_TWO}
+    assert progress[-1].completion_pct == 100 and report.fitness < 16.0
+    assert (report.ofs_x, report.ofs_y, report.ofs_z) == pytest.approx(
+        tuple(b.registry.get(f"COMPASS_OFS_{a}") for a in "XYZ"), abs=0.01)
+    b.command(M.MAV_CMD_DO_ACCEPT_MAG_CAL, 1, target=(1, 1))                   # as MAVProxy does on REPORT
+    assert b.ack(M.MAV_CMD_DO_ACCEPT_MAG_CAL).result == M.MAV_RESULT_ACCEPTED
+    err = mag_errors_mgauss(b.registry, b.unit.sim.world.errors)
+    assert err["offset_mgauss"] < 5.0 and err["soft_iron"] < 0.02, err
+    b.loop.call(lambda: b.op.hold())
+    b.do("place", sensor_q(TILTED), duration_s=1.0, settle_s=5.0)
+    _, heading_after = b.attitude_error_deg()
+    print(f"compass 3-D: {err}, fitness {report.fitness:.2f} mgauss; heading error "
+          f"{heading_before:.2f}° -> {heading_after:.2f}°; tumble left {t_done - b.unit.clock.now_s():.0f} s")
+    assert heading_after < 1.0 < heading_before
