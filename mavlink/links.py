@@ -10,6 +10,7 @@ Every link is non-blocking; a slow or absent peer never stalls the service loop.
 from __future__ import annotations
 
 import logging
+import os
 import socket
 from dataclasses import dataclass
 from typing import Any, Hashable
@@ -19,6 +20,7 @@ log = logging.getLogger(__name__)
 DEFAULT_BAUD = 57600
 UDP_PEER_TIMEOUT_S = 30.0         # an udpin peer we have not heard from for this long is dropped
 TCP_MAX_BUFFER_BYTES = 256 * 1024  # a TCP peer that stops reading is dropped past this
+SERIAL_MAX_PENDING_BYTES = 1024    # a serial peer that stops reading: new frames dropped past this
 
 
 class LinkError(Exception):
@@ -273,6 +275,8 @@ class SerialLink(Link):
         except (serial.SerialException, OSError, ValueError) as err:
             raise LinkError(f"cannot open serial port {spec.device}: {err}") from err
         self._serial = serial
+        self._pending = bytearray()
+        self.dropped_bytes = 0
 
     def fileno(self) -> int:
         return self.port.fileno()
@@ -286,12 +290,31 @@ class SerialLink(Link):
         return [(self.PEER, data)] if data else []
 
     def send(self, data: bytes, peer: Hashable | None = None) -> None:
+        # Not port.write(): with write_timeout=0 pyserial retries EAGAIN in a busy loop when the
+        # output queue is full (a peer that stops reading would stall the service). We write to
+        # the non-blocking fd ourselves; a partly written frame is finished first next time,
+        # and whole new frames are dropped while SERIAL_MAX_PENDING_BYTES are waiting.
+        if self._pending:
+            self._flush()
+        if self._pending:
+            if len(self._pending) + len(data) > SERIAL_MAX_PENDING_BYTES:
+                self.dropped_bytes += len(data)
+                return
+            self._pending += data
+            return
+        self._pending += data
+        self._flush()
+
+    def _flush(self) -> None:
         try:
-            self.port.write(data)
-        except self._serial.SerialTimeoutException:
-            pass                                      # output buffer full: drop, never block
-        except (self._serial.SerialException, OSError) as err:
+            n = os.write(self.port.fileno(), self._pending)
+        except (BlockingIOError, InterruptedError):
+            return
+        except OSError as err:
             log.debug("%s: write failed: %s", self, err)
+            self._pending.clear()
+            return
+        del self._pending[:n]
 
     def close(self) -> None:
         self.port.close()

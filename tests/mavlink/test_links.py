@@ -1,0 +1,129 @@
+"""Links end to end: serial through a real pty pair (pyserial on the unit's end, pymavlink's
+parser on the other), TCP, two udpin clients at once, several links together, a peer that never
+reads. No sleeps: every wait is a timeout on real traffic."""
+from __future__ import annotations
+
+import os
+import select
+import socket
+import time
+
+import pytest
+
+from ahrs.sim.motion import Still
+from mavlink.codec import M
+from pymavlink.dialects.v20 import ardupilotmega as pymav
+
+from .harness import collect, gcs_listening, gcs_port, gcs_to, rate_hz, running_unit, send_command, wait_ack
+
+
+class PtyPeer:
+    """The far end of a pty: raw fd reads/writes with pymavlink's own parser and packer."""
+
+    def __init__(self):
+        self.master, self.slave = os.openpty()
+        import tty
+        tty.setraw(self.slave)
+        self.name = os.ttyname(self.slave)
+        self.mav = pymav.MAVLink(None, srcSystem=255, srcComponent=190)
+        self.mav.robust_parsing = True
+        self.backlog: list = []
+
+    def send(self, msg) -> None:
+        os.write(self.master, msg.pack(self.mav))
+
+    def recv(self, msg_type: str, count: int = 1, timeout_s: float = 10.0) -> list:
+        out, deadline = [], time.monotonic() + timeout_s
+        while True:
+            keep = []
+            for m in self.backlog:
+                (out if m.get_type() == msg_type and len(out) < count else keep).append(m)
+            self.backlog = keep
+            if len(out) >= count:
+                return out
+            left = deadline - time.monotonic()
+            assert left > 0, f"only {len(out)} of {count} {msg_type} over the pty"
+            ready, _, _ = select.select([self.master], [], [], left)
+            if ready:
+                self.backlog += self.mav.parse_buffer(os.read(self.master, 4096)) or []
+
+    def close(self) -> None:
+        os.close(self.master)
+        os.close(self.slave)
+
+
+@pytest.fixture
+def pty():
+    peer = PtyPeer()
+    yield peer
+    peer.close()
+
+
+def test_serial_link_end_to_end(pty):
+    with running_unit([f"{pty.name},115200"], motion=Still()):
+        hb = pty.recv("HEARTBEAT")[0]
+        assert (hb.get_srcSystem(), hb.get_srcComponent()) == (1, 1)
+        assert rate_hz(pty.recv("ATTITUDE", 26)) == pytest.approx(25, rel=0.03)
+        pty.send(pymav.MAVLink_command_long_message(1, 1, M.MAV_CMD_REQUEST_MESSAGE, 0, 148,
+                                                    *[float("nan")] * 6))
+        ack = pty.recv("COMMAND_ACK")[0]
+        assert (ack.command, ack.result, ack.target_system) == (M.MAV_CMD_REQUEST_MESSAGE, 0, 255)
+        assert pty.recv("AUTOPILOT_VERSION")[0].capabilities & M.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+
+
+def test_serial_rates_are_clamped_to_the_byte_budget(pty):
+    with running_unit([f"{pty.name},9600"], motion=Still()) as unit:
+        text = "".join(m.text for m in pty.recv("STATUSTEXT", 3))     # banner, then 2 chunks
+        assert "rates need 1500 B/s, budget 576 B/s; slowed" in text, text
+        # 60 % of 960 B/s: ATTITUDE, SCALED_IMU, SYS_STATUS, VFR_HUD scaled by one factor.
+        hz = rate_hz(pty.recv("ATTITUDE", 20))
+        assert hz == pytest.approx(25 * (576 - 21) / (1500 - 21), rel=0.05)
+        assert unit.service.links[0].clamped
+
+
+def test_tcp_server_link():
+    with running_unit(["tcpin:127.0.0.1:0"], motion=Still()) as unit:
+        from pymavlink import mavutil
+        conn = mavutil.mavlink_connection(f"tcp:127.0.0.1:{unit.link_port()}", source_system=255,
+                                          source_component=190)
+        collect(conn, "HEARTBEAT", 1)
+        send_command(conn, 31020)
+        assert wait_ack(conn, 31020).result == M.MAV_RESULT_UNSUPPORTED
+        assert rate_hz(collect(conn, "ATTITUDE", 26)) == pytest.approx(25, rel=0.03)
+        conn.close()
+
+
+def test_two_udpin_clients_at_once_each_get_their_own_replies():
+    with running_unit(["udpin:127.0.0.1:0"], motion=Still()) as unit:
+        a, b = gcs_to(unit.link_port()), gcs_to(unit.link_port())
+        collect(a, "ATTITUDE", 3)
+        collect(b, "ATTITUDE", 3)
+        send_command(a, M.MAV_CMD_GET_MESSAGE_INTERVAL, 30)
+        send_command(b, 31030)
+        assert wait_ack(a, M.MAV_CMD_GET_MESSAGE_INTERVAL).result == M.MAV_RESULT_ACCEPTED
+        assert wait_ack(b, 31030).result == M.MAV_RESULT_UNSUPPORTED
+        # Replies went only to the one who asked; both keep the stream.
+        assert a.recv_match(type="MESSAGE_INTERVAL", blocking=True, timeout=2) is not None
+        assert "MESSAGE_INTERVAL" not in b.messages
+        assert rate_hz(collect(a, "ATTITUDE", 26)) == pytest.approx(25, rel=0.03)
+        assert rate_hz(collect(b, "ATTITUDE", 26)) == pytest.approx(25, rel=0.03)
+        a.close()
+        b.close()
+
+
+def test_several_links_and_a_peer_that_never_reads_do_not_stall(pty):
+    gcs = gcs_listening()
+    with running_unit([f"udpout:127.0.0.1:{gcs_port(gcs)}", "tcpin:127.0.0.1:0", f"{pty.name},57600"],
+                      motion=Still()) as unit:
+        idle = socket.create_connection(("127.0.0.1", unit.link_port(1)))   # connects, never reads
+        idle.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)
+        collect(gcs, "HEARTBEAT", 1)                     # the GCS learns where to answer
+        send_command(gcs, M.MAV_CMD_SET_MESSAGE_INTERVAL, 30, 10000)   # 100 Hz on this link
+        assert wait_ack(gcs, M.MAV_CMD_SET_MESSAGE_INTERVAL).result == M.MAV_RESULT_ACCEPTED
+        # Nobody reads the pty either. The UDP ground station still gets every ATTITUDE on time.
+        att = collect(gcs, "ATTITUDE", 301)
+        assert rate_hz(att) == pytest.approx(100, rel=0.03)
+        gaps = [b.time_boot_ms - a.time_boot_ms for a, b in zip(att, att[1:])]
+        assert max(gaps) <= 25
+        idle.close()
+    gcs.close()
