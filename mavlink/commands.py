@@ -35,6 +35,7 @@ from .codec import M
 
 log = logging.getLogger(__name__)
 DUPLICATE_WINDOW_S = 1.0
+LAST_ACK_MAX = 1024            # remembered ACKs (for resends) at most
 PROGRESS_UNKNOWN = 255
 
 
@@ -108,7 +109,12 @@ class Commands:
 
     def _ack(self, req: CommandRequest, result: int, progress: int) -> None:
         key = (req.command, *req.requester)
-        self._last_ack[key] = (self._clock.now_s(), result, progress)
+        now = self._clock.now_s()
+        if len(self._last_ack) >= LAST_ACK_MAX:     # a flood of distinct requesters: keep it bounded
+            self._last_ack = {k: v for k, v in self._last_ack.items() if now - v[0] < DUPLICATE_WINDOW_S}
+            while len(self._last_ack) >= LAST_ACK_MAX:
+                self._last_ack.pop(next(iter(self._last_ack)))
+        self._last_ack[key] = (now, result, progress)
         self._send_ack(req, result, progress)
 
     def _final(self, req: CommandRequest) -> None:
@@ -131,6 +137,9 @@ class Commands:
         handler = self.handlers.get(command)
         if handler is None:
             self._ack(req, M.MAV_RESULT_UNSUPPORTED, 0)
+            return
+        if any(p is not None and math.isinf(p) for p in req.params):
+            self._ack(req, M.MAV_RESULT_DENIED, 0)          # ±inf is never a valid value (issue 9 fuzz)
             return
         try:
             result = handler(req)
