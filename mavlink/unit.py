@@ -12,7 +12,7 @@ from params.persistence import Persistence
 from params.registry import Registry
 from params.store import ParamStore
 
-from . import connect, ftp, param_protocol, settings, stream_control
+from . import connect, ftp, param_protocol, sensor_faults, settings, signing, stream_control
 from .calibration import CalSettings
 from .calibration import install as install_calibration
 from .links import Link
@@ -43,4 +43,7 @@ def build_unit(board, clock: Clock, links: list[Link], registry: Registry | None
     connect.install(service)
     stream_control.install(service)
     install_calibration(service, options.calibration)
+    sensor_faults.install(service)        # read back-off and flaky/saturated/stuck health checks
+    # MAVLink 2 signing: the key file lives beside the parameters (no state dir: signing off)
+    signing.install(service, signing.Signing(signing.KeyStore(options.state_dir) if options.state_dir else None))
     return service

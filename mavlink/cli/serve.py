@@ -35,6 +35,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--state-dir", metavar="DIR", default=None,
                    help="where parameters and calibration results are kept (default $STATE_DIRECTORY "
                         "under systemd, else ~/.local/state/minimu-ahrs; 'none' keeps them in memory)")
+    p.add_argument("--secure", action="append", metavar="CONN", default=[],
+                   help="mark the --mavlink link spelt CONN as secure (a USB cable or loopback only): it "
+                        "accepts unsigned traffic and SETUP_SIGNING while signing is on "
+                        "(`minimu-ahrs signing keygen`); repeatable")
     p.add_argument("--record", metavar="FILE.tlog",
                    help="also record raw samples and outputs to a MAVLink telemetry log (replay it with "
                         "`minimu-ahrs replay --input FILE.tlog`, or read it with mavlogdump.py/MAVExplorer)")
@@ -72,6 +76,11 @@ def run(args: argparse.Namespace) -> int:
     log.info("board %s on %s: gyro %s, accel %s, mag %s", board.info.version, args.imu,
              board.info.gyro, board.info.accel, board.info.mag)
     links = [open_link(spec, clock) for spec in specs]
+    texts = list(args.mavlink or [DEFAULT_LINK])
+    for conn in getattr(args, "secure", None) or []:
+        if conn not in texts:
+            raise ValueError(f"--secure {conn}: no --mavlink link is spelt like that")
+        links[texts.index(conn)].secure = True
     service = build_unit(board, clock, links, registry, UnitOptions(state_dir=state_dir_option(args)))
     if getattr(args, "record", None):
         from ..tlog import Recorder

@@ -24,7 +24,7 @@ def _attitude_hz(msgs, seconds: float) -> float:
 
 def _episode(rig: Rig, sensor: str, inject, clear, during_s: float = 3.0, after_s: float = 5.0):
     before = rig.run(3.0)
-    assert all(_healthy(before[-5:], sensor)), "healthy to start with"
+    assert all(_healthy(before, sensor)[-2:]), "healthy to start with"
     inject()
     during = rig.run(during_s)
     clear()
@@ -32,8 +32,8 @@ def _episode(rig: Rig, sensor: str, inject, clear, during_s: float = 3.0, after_
     said = texts(during + after)
     assert sum(t.startswith(f"{LABEL[sensor]} unhealthy") for t in said) == 1, said
     assert sum(t == f"{LABEL[sensor]} healthy" for t in said) == 1, said
-    assert not any(_healthy(during[-10:], sensor)), "SYS_STATUS shows the fault"
-    assert all(_healthy(after[-3:], sensor)), "recovered without a restart"
+    assert not any(_healthy(during, sensor)[-2:]), "SYS_STATUS shows the fault"
+    assert all(_healthy(after, sensor)[-3:]), "recovered without a restart"
     assert len(of_type(during, "HEARTBEAT")) >= during_s - 1 and len(of_type(during, "SYS_STATUS")) >= during_s - 1
     return before, during, after
 
@@ -101,6 +101,6 @@ def test_bus_stops_answering_then_comes_back():
     for s in ("gyro", "accel", "mag"):
         assert sum(t.startswith(f"{LABEL[s]} unhealthy") for t in said) == 1, said
         assert sum(t == f"{LABEL[s]} healthy" for t in said) == 1, said
-        assert _healthy(after[-3:], s)[-1]
+        assert _healthy(after, s)[-1]
     assert of_type(after, "HEARTBEAT")[-1].system_status != M.MAV_STATE_CRITICAL
     assert _attitude_hz(after[-50:], 2.0) > 0

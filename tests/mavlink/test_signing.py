@@ -193,7 +193,7 @@ def signed_unit(state_dir, key: bytes | None = KEY, secure=(False, True)):
     for link, sec in zip(links, secure):
         link.secure = sec
     service = build_unit(open_board(sim.bus, clock), clock, links, Registry(), UnitOptions(state_dir=str(state_dir)))
-    sg.install(service, sg.Signing(store))
+    assert service.signing.key == (key or None) or key is None     # build_unit reads the key file
     stop = threading.Event()
     thread = threading.Thread(target=service.run, args=(stop,), daemon=True)
     thread.start()
