@@ -56,8 +56,8 @@ RATE_PARAMS = {"ATTITUDE": "SR_ATTITUDE", "ATTITUDE_QUATERNION": "SR_ATT_QUAT",
 # Built from the estimate or the newest samples: sent right after a fresh sample (streams.py).
 SAMPLE_LOCKED = frozenset({"ATTITUDE", "ATTITUDE_QUATERNION", "SCALED_IMU", "RAW_IMU", "VFR_HUD"})
 BOOT_S = 1.0                      # system_status BOOT for at least this long after start
-POLL_LEAD = 0.97                  # after a sample: next poll this fraction of a period later
-POLL_RETRY = 0.1                  # after an empty poll: retry this fraction of a period later
+POLL_LEAD = 0.985                 # after a sample: next poll this fraction of a period later
+POLL_RETRY = 0.03                 # after an empty poll: retry this fraction of a period later
 POLL_RETRIES = 3                  # empty polls in a row before falling back to the period grid
 HEALTH_PERIOD_S = 0.1
 
@@ -410,7 +410,10 @@ class Service:
     def run(self, stop: threading.Event | None = None) -> None:
         """Serve until `stop` is set (or KeyboardInterrupt)."""
         stop = stop or threading.Event()
-        selector = selectors.DefaultSelector()
+        # select(2), not epoll: epoll's timeout is whole milliseconds (rounded up), which makes a
+        # 10 ms poll period 10.5-11 ms and loses the sensor's phase; select takes microseconds.
+        # The unit has a handful of descriptors, where select costs nothing extra.
+        selector = selectors.SelectSelector()
         registered: dict[int, LinkState] = {}
         try:
             while not stop.is_set():

@@ -5,12 +5,17 @@ time is t + interval (not now + interval), so rates hold exactly on average.
 
 Sample-locked streams (those built from the estimate: ATTITUDE, SCALED_IMU, ...) are sent only in
 a tick that has just fused a new sample, so what leaves is never older than one sample and the
-sample-to-send latency is the processing time. If no sample comes (a failed gyro) they are sent
+sample-to-send latency is the processing time. Their grid is pulled a fraction PHASE_GAIN of the
+way toward the sample that carried them each time (a phase-locked loop): a rate that is a whole
+fraction of the sample rate then sits on the samples, far from the ±tolerance edge where it would
+hop between two samples (10 ms of jitter), and any rate still averages out exactly. If no sample comes (a failed gyro) they are sent
 anyway once `late_s` overdue, so ground stations keep seeing the unit.
 """
 from __future__ import annotations
 
 import math
+
+PHASE_GAIN = 0.25
 
 
 class Streams:
@@ -55,6 +60,8 @@ class Streams:
             out.append(name)
             interval = self._interval[name]
             nxt = t + interval
+            if locked and fresh:
+                nxt += PHASE_GAIN * (now_s - t)
             if nxt < now_s - interval:                  # fell far behind: skip, don't burst
                 nxt = now_s + interval
             self._due[name] = nxt

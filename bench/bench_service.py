@@ -1,0 +1,135 @@
+"""Benchmark `serve` on the simulated board at default rates (issue 6).
+
+    python bench/bench_service.py [--seconds 20]
+
+Runs the real service (build_unit, simulated MinIMU-9 v1, demo motion) in its own thread with a
+udpout link to a receiver in this thread, and reports:
+- CPU of the service thread in % of one core (from /proc/self/task/<tid>/stat), with the
+  simulator's own share (time spent inside the simulated I2C bus, measured by thread CPU time
+  around each bus call) shown separately;
+- latency from the gyro sample being read to its ATTITUDE leaving (Service.sent_listeners);
+- ATTITUDE period jitter: receiver arrival intervals and time_boot_ms intervals minus the period.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import socket
+import statistics
+import sys
+import threading
+import time
+
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
+
+from ahrs.clock import MonotonicClock  # noqa: E402
+from ahrs.drivers.minimu9 import open_board  # noqa: E402
+from ahrs.sim.board import SimBoard  # noqa: E402
+from mavlink.codec import Decoder  # noqa: E402
+from mavlink.links import open_link, parse_link  # noqa: E402
+from mavlink.unit import build_unit  # noqa: E402
+from params.registry import Registry  # noqa: E402
+
+TICKS_S = os.sysconf("SC_CLK_TCK")
+
+
+class TimedBus:
+    """The simulated bus, with the thread CPU time spent inside it added up (the sim's share)."""
+
+    def __init__(self, bus):
+        self.bus, self.name, self.cpu_s = bus, bus.name, 0.0
+
+    def read(self, addr, reg, length):
+        t0 = time.thread_time()
+        try:
+            return self.bus.read(addr, reg, length)
+        finally:
+            self.cpu_s += time.thread_time() - t0
+
+    def write(self, addr, reg, data):
+        t0 = time.thread_time()
+        try:
+            return self.bus.write(addr, reg, data)
+        finally:
+            self.cpu_s += time.thread_time() - t0
+
+
+def thread_cpu_s(tid: int) -> float:
+    with open(f"/proc/self/task/{tid}/stat") as f:
+        fields = f.read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / TICKS_S           # utime + stime
+
+
+def pct(values, p):
+    s = sorted(values)
+    return s[min(len(s) - 1, int(round(p / 100 * (len(s) - 1))))]
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seconds", type=float, default=20.0)
+    args = ap.parse_args()
+
+    rx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    rx.bind(("127.0.0.1", 0))
+    rx.settimeout(1.0)
+    clock = MonotonicClock()
+    sim = SimBoard(clock)
+    bus = TimedBus(sim.bus)
+    board = open_board(bus, clock)
+    service = build_unit(board, clock, [open_link(parse_link(f"udpout:127.0.0.1:{rx.getsockname()[1]}"), clock)],
+                         Registry())
+    latencies_s: list[float] = []
+    service.sent_listeners.append(
+        lambda e: latencies_s.append(e.t_s - e.sample_read_t_s) if e.name == "ATTITUDE" else None)
+    stop = threading.Event()
+    thread = threading.Thread(target=service.run, args=(stop,), daemon=True)
+    thread.start()
+    while thread.native_id is None:
+        time.sleep(0.001)
+    decoder, arrivals = Decoder(), []          # (arrival monotonic s, time_boot_ms)
+    warmup_s = 2.0
+    t_start = time.monotonic()
+    cpu0 = sim0 = t_cpu0 = None
+    while True:
+        now = time.monotonic()
+        if cpu0 is None and now - t_start >= warmup_s:
+            cpu0, sim0, t_cpu0 = thread_cpu_s(thread.native_id), bus.cpu_s, now
+            arrivals.clear()
+            latencies_s.clear()
+        if now - t_start >= warmup_s + args.seconds:
+            break
+        try:
+            data = rx.recv(65535)
+        except socket.timeout:
+            continue
+        t = time.monotonic()
+        for m in decoder.feed(data):
+            if m.get_type() == "ATTITUDE":
+                arrivals.append((t, m.time_boot_ms))
+    elapsed = time.monotonic() - t_cpu0
+    cpu = thread_cpu_s(thread.native_id) - cpu0
+    sim_cpu = bus.cpu_s - sim0
+    stop.set()
+    thread.join(5)
+    service.close()
+
+    period_s = 1.0 / service.registry.get("SR_ATTITUDE")
+    rx_dev = [abs((b[0] - a[0]) - period_s) for a, b in zip(arrivals, arrivals[1:])]
+    tb_dev = [abs((b[1] - a[1]) / 1000 - period_s) for a, b in zip(arrivals, arrivals[1:])]
+    print(f"serve on the simulated board, default rates, {elapsed:.1f} s measured after {warmup_s:.0f} s warm-up")
+    print(f"CPU, service thread total : {100 * cpu / elapsed:5.2f} % of one core")
+    print(f"  of which the simulator  : {100 * sim_cpu / elapsed:5.2f} %")
+    print(f"  serve without simulator : {100 * (cpu - sim_cpu) / elapsed:5.2f} %")
+    print(f"ATTITUDE sample-read -> sent latency: p50 {1e3 * statistics.median(latencies_s):.3f} ms, "
+          f"p99 {1e3 * pct(latencies_s, 99):.3f} ms, max {1e3 * max(latencies_s):.3f} ms (n={len(latencies_s)})")
+    print(f"ATTITUDE rate {(len(arrivals) - 1) / (arrivals[-1][0] - arrivals[0][0]):.2f} Hz (n={len(arrivals)})")
+    print(f"ATTITUDE period jitter, receiver arrival: p50 {1e3 * statistics.median(rx_dev):.3f} ms, "
+          f"p99 {1e3 * pct(rx_dev, 99):.3f} ms, max {1e3 * max(rx_dev):.3f} ms")
+    print(f"ATTITUDE period jitter, time_boot_ms    : p50 {1e3 * statistics.median(tb_dev):.3f} ms, "
+          f"p99 {1e3 * pct(tb_dev, 99):.3f} ms, max {1e3 * max(tb_dev):.3f} ms")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
