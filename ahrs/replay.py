@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 from typing import Iterable, Iterator, TextIO
 
+from .calibration.models import SensorModels
 from .errors import AhrsError
 from .fusion.base import OrientationFilter
 from .types import Vec3
@@ -76,8 +77,12 @@ def read_rows(lines: Iterable[str], source: str = "<input>") -> Iterator[Row]:
                _vector(cells, 4, source, line_no, "accel"), _vector(cells, 7, source, line_no, "mag"))
 
 
-def replay(filt: OrientationFilter, source: TextIO, sink: TextIO, source_name: str = "<input>") -> int:
+def replay(filt: OrientationFilter, source: TextIO, sink: TextIO, source_name: str = "<input>",
+           models: SensorModels | None = None) -> int:
     """Run `filt` over every row of `source`, write one quaternion row per input row; return the count.
+
+    With `models`, each sensor value goes through its calibration first, as the service's sampler
+    does (then the magnetometer column must be in gauss, the unit the models' offsets use).
 
     Rows are written in blocks, so a malformed line may leave earlier output rows behind; callers
     writing to a file should write to a temporary path and rename on success.
@@ -87,6 +92,10 @@ def replay(filt: OrientationFilter, source: TextIO, sink: TextIO, source_name: s
     out: list[str] = []
     n = 0
     for t_text, t_s, gyro, accel, mag in read_rows(source, source_name):
+        if models is not None:
+            gyro = models.gyro.apply(gyro) if gyro is not None else None
+            accel = models.accel.apply(accel) if accel is not None else None
+            mag = models.mag.apply(mag) if mag is not None else None
         update(t_s, gyro, accel, mag)
         w, x, y, z = estimate().q_ned_sensor
         out.append(f"{t_text},{w:.9f},{x:.9f},{y:.9f},{z:.9f}\n")

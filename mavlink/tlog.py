@@ -268,6 +268,18 @@ def csv_lines(data: bytes, source: str = "<tlog>",
         log.warning("%s: %d updates did not advance in time and were dropped", source, dropped)
 
 
+def recorded_params(data: bytes, source: str = "<tlog>") -> dict[str, float]:
+    """The parameter values a log recorded (the PARAM_VALUEs written at its start), by name."""
+    values: dict[str, float] = {}
+    for _, msg in iter_messages(data, source):
+        if msg.get_type() == "PARAM_VALUE":
+            name = msg.param_id if isinstance(msg.param_id, str) else msg.param_id.decode("ascii", "replace")
+            values[name.rstrip("\x00")] = float(msg.param_value)
+        elif msg.get_type() == "HIGHRES_IMU" and values:
+            break                                   # the parameters come before the first sample
+    return values
+
+
 def is_tlog(path: str) -> bool:
     """True for a .tlog name, or a file that starts with a timestamp and a MAVLink frame."""
     if path.endswith(".tlog"):

@@ -1,6 +1,13 @@
-"""`minimu-ahrs replay`: run a recorded CSV through a filter and write the orientation (issue 5).
+"""`minimu-ahrs replay`: run a recorded CSV or tlog through a filter and write the orientation.
 
-    minimu-ahrs replay --input IN.csv --output OUT.csv [--filter NAME] [--set KEY=VALUE ...]
+    minimu-ahrs replay --input IN.csv|IN.tlog --output OUT.csv [--params FILE.parm]
+                       [--filter NAME] [--set KEY=VALUE ...]
+
+Which calibration and filter: a tlog replays with the parameters the unit recorded at its start
+(so the replay reproduces the unit's estimate); `--params` overlays a .parm file on them (a new
+calibration or filter tuning); `--no-log-params` starts from the defaults instead. A CSV uses the
+defaults plus `--params`; without any parameters its values go to the filter unchanged (the BROAD
+scoring contract). `--filter` and `--set` override the filter the parameters choose.
 
 The formats are described in `ahrs.replay`. The output is written to a temporary file next to
 OUT.csv and renamed when the whole input was read, so a malformed input leaves no partial output.
@@ -23,8 +30,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--input", required=True,
                         help="input CSV (use - for stdin), or a telemetry log recorded by `serve --record FILE.tlog`")
     parser.add_argument("--output", required=True, help="output CSV (use - for stdout)")
-    parser.add_argument("--filter", default=DEFAULT_FILTER, choices=FILTER_NAMES,
-                        help=f"orientation filter (default {DEFAULT_FILTER})")
+    parser.add_argument("--filter", default=None, choices=FILTER_NAMES,
+                        help=f"orientation filter (default: as the parameters say, else {DEFAULT_FILTER})")
+    parser.add_argument("--params", metavar="FILE.parm",
+                        help="parameter values (calibration, filter tuning) to replay with, in the .parm "
+                             "format of `minimu-ahrs params export` and MAVProxy")
+    parser.add_argument("--no-log-params", action="store_true",
+                        help="with a tlog: ignore the parameters it recorded")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                         help="override one filter setting (float, int or true/false); repeatable")
 
@@ -62,24 +74,60 @@ def _tlog_source(path: str):
     bar.done()
 
 
+def _parameter_values(args: argparse.Namespace, tlog: bool) -> dict[str, float]:
+    """Recorded values (tlog), then the --params file on top; empty when neither applies."""
+    import logging
+    log = logging.getLogger("minimu-ahrs.replay")
+    values: dict[str, float] = {}
+    if tlog and not args.no_log_params:
+        from ..tlog import recorded_params
+        values.update(recorded_params(Path(args.input).read_bytes(), args.input))
+        log.info("%s: replaying with the %d parameters it recorded", args.input, len(values))
+    if args.params:
+        from params.parm import parse_parm
+        parsed = parse_parm(Path(args.params).read_text(encoding="utf-8"))
+        if parsed.problems:
+            raise ValueError(f"{args.params}: " + "; ".join(parsed.problems))
+        values.update(parsed.values)
+        log.info("%s: %d parameter values loaded", args.params, len(parsed.values))
+    return values
+
+
+def _filter_and_models(args: argparse.Namespace, values: dict[str, float]):
+    """(filter, models or None) from the parameter values and the command line's overrides."""
+    overrides = _parse_settings(args.set)
+    if not values:
+        return make_filter(args.filter or DEFAULT_FILTER, **overrides), None
+    from params.registry import Registry
+    from .. import settings
+    registry = Registry()
+    known = {k: v for k, v in values.items() if k in registry}
+    registry.set_many(known, notify=False)          # refuses (ParamError) an out-of-range value
+    name, filter_settings = settings.filter_spec(registry)
+    if args.filter and args.filter != name:
+        name, filter_settings = args.filter, {}
+    return make_filter(name, **{**filter_settings, **overrides}), settings.sensor_models(registry)
+
+
 def run(args: argparse.Namespace) -> int:
-    filt = make_filter(args.filter, **_parse_settings(args.set))
     import sys
+    tlog = args.input != "-" and _is_tlog(args.input)
+    filt, models = _filter_and_models(args, _parameter_values(args, tlog))
     if args.input == "-":
         source, source_name = sys.stdin, "<stdin>"
-    elif _is_tlog(args.input):
+    elif tlog:
         source, source_name = _tlog_source(args.input), args.input
     else:
         source, source_name = open(args.input, encoding="utf-8", newline=""), args.input
     try:
         if args.output == "-":
-            replay(filt, source, sys.stdout, source_name)
+            replay(filt, source, sys.stdout, source_name, models)
             return 0
         out_path = Path(args.output)
         fd, tmp = tempfile.mkstemp(prefix=out_path.name + ".", suffix=".tmp", dir=out_path.parent or ".")
         try:
             with os.fdopen(fd, "w", encoding="utf-8", newline="") as sink:
-                replay(filt, source, sink, source_name)
+                replay(filt, source, sink, source_name, models)
             os.replace(tmp, out_path)
         except BaseException:
             Path(tmp).unlink(missing_ok=True)
