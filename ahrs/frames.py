@@ -50,6 +50,29 @@ def mounting(orientation: int) -> Quat:
     return quat.normalize(quat.mul(SENSOR_FROM_FLAT_BODY, quat.conj(r)))
 
 
+def flat_from_sensor(orientation: int) -> Quat:
+    """q_flat_sensor: sensor vectors into the frame of a flat, X-forward board on the same vehicle.
+
+    With q_flat_body = SENSOR_FROM_FLAT_BODY and q_sensor_body = mounting(orientation):
+    q_flat_sensor = q_flat_body ⊗ q_sensor_body*. Identity for orientation 0.
+    """
+    return quat.normalize(quat.mul(SENSOR_FROM_FLAT_BODY, quat.conj(mounting(orientation))))
+
+
+def trimmed_mounting(orientation: int, trim_roll_rad: float, trim_pitch_rad: float) -> Quat:
+    """q_sensor_body with a level trim: the residual tilt of the board on a level vehicle.
+
+    The trim angles are about the flat-board frame's X (roll) and Y (pitch), as the level
+    calibration measures them (ahrs.calibration.level on vectors taken into that frame by
+    `flat_from_sensor`): T = Ry(pitch)·Rx(roll) takes flat-frame vectors into the levelled frame.
+    So q_sensor_body = q_flat_sensor* ⊗ q_T* ⊗ q_flat_body.
+    """
+    q_t = quat.mul(quat.from_axis_angle((0.0, 1.0, 0.0), trim_pitch_rad),
+                   quat.from_axis_angle((1.0, 0.0, 0.0), trim_roll_rad))
+    q = quat.mul(quat.conj(flat_from_sensor(orientation)), quat.conj(q_t))
+    return quat.normalize(quat.mul(q, SENSOR_FROM_FLAT_BODY))
+
+
 def body_attitude(q_ned_sensor: Quat, q_sensor_body: Quat) -> Quat:
     """q_ned_body = q_ned_sensor ⊗ q_sensor_body (vehicle FRD body into NED)."""
     return quat.mul(q_ned_sensor, q_sensor_body)

@@ -125,7 +125,7 @@ class Service:
             "HEARTBEAT": self._heartbeat, "ATTITUDE": self._attitude,
             "ATTITUDE_QUATERNION": self._attitude_quaternion, "VFR_HUD": self._vfr_hud,
             "SCALED_IMU": self._scaled_imu, "RAW_IMU": self._raw_imu, "SYS_STATUS": self._sys_status}
-        self._mount = frames.mounting(registry.get_int("AHRS_ORIENT"))
+        self._mount = self._mounting()
         self._decl_rad = registry.get("MAG_DECL")
         self._next_poll_s = self.t_boot_s
         self._empty_polls = 0
@@ -190,9 +190,14 @@ class Service:
                                  f"budget {fit.budget_bytes_per_s:.0f} B/s; slowed", M.MAV_SEVERITY_WARNING)
         state.clamped = fit.clamped
 
+    def _mounting(self):
+        """q_sensor_body from AHRS_ORIENT and the level trim AHRS_TRIM_X/Y (mavlink.settings)."""
+        from .settings import trim_angles
+        return frames.trimmed_mounting(self.registry.get_int("AHRS_ORIENT"), *trim_angles(self.registry))
+
     def _on_param_changed(self, spec, value: float) -> None:
-        if spec.name == "AHRS_ORIENT":
-            self._mount = frames.mounting(int(value))
+        if spec.name in ("AHRS_ORIENT", "AHRS_TRIM_X", "AHRS_TRIM_Y"):
+            self._mount = self._mounting()
         elif spec.name == "MAG_DECL":
             self._decl_rad = value
         for stream, pname in RATE_PARAMS.items():
