@@ -155,11 +155,11 @@ def test_planar_compass_flat_turn(stack):
     _, heading_before = b.attitude_error_deg()
     b.command(CAL, 0, 1)
     assert b.ack(CAL, final=False).result == M.MAV_RESULT_IN_PROGRESS
-    b.loop.call(lambda: b.op.turn_level(380.0, duration_s=6.0, settle_s=0.3))
+    b.loop.call(lambda: b.op.turn_level(380.0, duration_s=4.0, settle_s=0.3))
     acks = acks_until_final(b, CAL, 20.0)
     assert acks[-1].result == M.MAV_RESULT_ACCEPTED, b.texts[-4:]
     ofs = [b.registry.get(f"COMPASS_OFS_{a}") for a in "XY"]
-    b.do("place", "z_up", heading_deg=130.0, duration_s=1.0, settle_s=5.0)
+    b.do("place", "z_up", heading_deg=130.0, duration_s=1.0, settle_s=3.0)
     _, heading_after = b.attitude_error_deg()
     print(f"flat compass: COMPASS_OFS_X/Y {np.round(ofs, 1)} mgauss vs truth [-80, 50]; "
           f"heading error {heading_before:.2f}° -> {heading_after:.2f}°")
@@ -191,7 +191,7 @@ def test_px4_narrated_accel_detects_faces_without_confirmation(stack):
     b.command(CAL, 0, 0, 0, 0, 1)
     assert b.ack(CAL).result == M.MAV_RESULT_ACCEPTED
     for pose in ("z_up", "y_down", "y_up", "x_down", "x_up", "z_down"):
-        b.do("place", pose, duration_s=1.0, settle_s=2.0)
+        b.do("place", pose, duration_s=0.8, settle_s=2.0)
     done = wait_text(b, lambda t: t.startswith("[cal] calibration done") or t.startswith("[cal] calibration failed"),
                      10.0)
     assert done == "[cal] calibration done: accel", b.texts[-10:]

@@ -168,13 +168,13 @@ def test_mavproxy_magcal(session):
     _, heading_before = b.attitude_error_deg()
     mp.send("magcal start")
     mp.expect(r"DO_START_MAG_CAL: ACCEPTED", 5.0)
-    b.loop.call(lambda: b.op.tumble(90.0, seed=SEED, peak_rate_dps=240.0))
+    b.loop.call(lambda: b.op.tumble(90.0, seed=SEED, peak_rate_dps=400.0))
     m = mp.expect(r"Calibration of compass 0 (SUCCESS|FAILED): fitness ([0-9.]+)", 90.0)
     assert m.group(1) == "SUCCESS"
     mp.expect(r"DO_ACCEPT_MAG_CAL: ACCEPTED", 5.0)       # MAVProxy's own ACCEPT after the report
     err = mag_errors_mgauss(b.registry, b.unit.sim.world.errors)
     b.loop.call(lambda: b.op.hold())
-    b.do("place", sensor_q(TILTED), duration_s=1.0, settle_s=5.0)
+    b.do("place", sensor_q(TILTED), duration_s=1.0, settle_s=4.0)
     _, heading_after = b.attitude_error_deg()
     print(f"MAVProxy magcal: fitness {m.group(2)} mgauss, {err}; heading error "
           f"{heading_before:.2f}° -> {heading_after:.2f}°")
