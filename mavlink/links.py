@@ -12,6 +12,7 @@ from __future__ import annotations
 import logging
 import os
 import socket
+import time
 from dataclasses import dataclass
 from typing import Any, Hashable
 
@@ -20,6 +21,11 @@ log = logging.getLogger(__name__)
 DEFAULT_BAUD = 57600
 UDP_PEER_TIMEOUT_S = 30.0         # an udpin peer we have not heard from for this long is dropped
 TCP_MAX_BUFFER_BYTES = 256 * 1024  # a TCP peer that stops reading is dropped past this
+# Datagrams taken per receive() call: under a flood the loop still ticks on time (the rest waits
+# in, or is dropped by, the kernel's buffer), so streams keep their rates (issue 9 "Load").
+MAX_DATAGRAMS_PER_RECEIVE = 64
+SERIAL_REOPEN_FIRST_S = 0.5      # a lost serial port is tried again after this, doubling ...
+SERIAL_REOPEN_MAX_S = 5.0        # ... up to this
 SERIAL_MAX_PENDING_BYTES = 1024    # a serial peer that stops reading: new frames dropped past this
 
 
@@ -103,7 +109,7 @@ class UdpOutLink(Link):
 
     def receive(self) -> list[tuple[Hashable, bytes]]:
         out = []
-        while True:
+        while len(out) < MAX_DATAGRAMS_PER_RECEIVE:
             try:
                 data = self.sock.recv(65535)
             except (BlockingIOError, InterruptedError):
@@ -150,7 +156,7 @@ class UdpInLink(Link):
     def receive(self) -> list[tuple[Hashable, bytes]]:
         out = []
         now = self.clock.now_s()
-        while True:
+        while len(out) < MAX_DATAGRAMS_PER_RECEIVE:
             try:
                 data, addr = self.sock.recvfrom(65535)
             except (BlockingIOError, InterruptedError):
@@ -270,26 +276,69 @@ class SerialLink(Link):
         import serial  # pyserial
         self.spec = spec
         self.bytes_per_s = spec.baud / 10.0          # 8N1: ten bit times per byte
-        try:
-            self.port = serial.Serial(spec.device, spec.baud, timeout=0, write_timeout=0)
-        except (serial.SerialException, OSError, ValueError) as err:
-            raise LinkError(f"cannot open serial port {spec.device}: {err}") from err
         self._serial = serial
         self._pending = bytearray()
         self.dropped_bytes = 0
+        self.port = None
+        self.reopened = 0
+        self._retry_s = 0.0
+        self._delay_s = SERIAL_REOPEN_FIRST_S
+        # While the port is gone the selector watches this pipe instead (nobody writes to it).
+        self._idle_r, self._idle_w = os.pipe()
+        try:
+            self._open()
+        except (serial.SerialException, OSError, ValueError) as err:
+            self._close_idle()
+            raise LinkError(f"cannot open serial port {spec.device}: {err}") from err
+
+    def _open(self) -> None:
+        self.port = self._serial.Serial(self.spec.device, self.spec.baud, timeout=0, write_timeout=0)
+
+    def _lost(self, err: Exception) -> None:
+        """The device went away (USB unplugged, pty closed): close it and try again with back-off."""
+        log.warning("%s: lost (%s); reopening it when it is back", self, err)
+        try:
+            self.port.close()
+        except Exception:  # noqa: BLE001 - closing a dead port may fail any way
+            pass
+        self.port = None
+        self._pending.clear()
+        self._delay_s = SERIAL_REOPEN_FIRST_S
+        self._retry_s = time.monotonic() + self._delay_s
+
+    def _reopen_due(self) -> bool:
+        """True if the port is open (reopening it if it is gone and a retry is due)."""
+        if self.port is not None:
+            return True
+        now = time.monotonic()
+        if now < self._retry_s:
+            return False
+        try:
+            self._open()
+        except (self._serial.SerialException, OSError, ValueError):
+            self._delay_s = min(SERIAL_REOPEN_MAX_S, self._delay_s * 2)
+            self._retry_s = now + self._delay_s
+            return False
+        self.reopened += 1
+        log.warning("%s: reopened", self)
+        return True
 
     def fileno(self) -> int:
-        return self.port.fileno()
+        return self.port.fileno() if self.port is not None else self._idle_r
 
     def receive(self) -> list[tuple[Hashable, bytes]]:
+        if not self._reopen_due():
+            return []
         try:
             data = self.port.read(65535)
         except (self._serial.SerialException, OSError) as err:
-            log.debug("%s: read failed: %s", self, err)
+            self._lost(err)              # a readable port that returns nothing or EIO is gone
             return []
         return [(self.PEER, data)] if data else []
 
     def send(self, data: bytes, peer: Hashable | None = None) -> None:
+        if not self._reopen_due():       # sends come every second at least: they drive reopening
+            return
         # Not port.write(): with write_timeout=0 pyserial retries EAGAIN in a busy loop when the
         # output queue is full (a peer that stops reading would stall the service). We write to
         # the non-blocking fd ourselves; a partly written frame is finished first next time,
@@ -311,13 +360,21 @@ class SerialLink(Link):
         except (BlockingIOError, InterruptedError):
             return
         except OSError as err:
-            log.debug("%s: write failed: %s", self, err)
-            self._pending.clear()
+            self._lost(err)
             return
         del self._pending[:n]
 
+    def _close_idle(self) -> None:
+        for fd in (self._idle_r, self._idle_w):
+            try:
+                os.close(fd)
+            except OSError:
+                pass
+
     def close(self) -> None:
-        self.port.close()
+        if self.port is not None:
+            self.port.close()
+        self._close_idle()
 
 
 def open_link(spec: LinkSpec, clock: Any) -> Link:
