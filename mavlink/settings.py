@@ -171,6 +171,11 @@ MODEL_PARAMS = frozenset(
 CALIBRATION_RESULTS = (MODEL_PARAMS - {"AHRS_GYRO_TH", "AHRS_FILTER"}) | {"AHRS_TRIM_X", "AHRS_TRIM_Y"}
 
 
+# Which sensor a calibration result belongs to (AHRS_TRIM_* only turns the output: no sensor).
+SENSOR_OF_PREFIX = {"INS_GYROFFS": "gyro", "CAL_GYR_TH": "gyro", "INS_ACC": "accel", "CAL_ACC_": "accel",
+                    "COMPASS_": "mag"}
+
+
 def filter_params(name: str) -> frozenset[str]:
     extra = {"AHRS_GYRO_TH", "CAL_GYR_TH_X", "CAL_GYR_TH_Y", "CAL_GYR_TH_Z"} if name == "paper" else set()
     return frozenset(FILTER_PARAMS[name].values()) | extra | {"AHRS_FILTER"}
@@ -181,11 +186,16 @@ class LiveSettings:
 
     Runs in the service loop (the one writer of the sampler, STYLE §4.8). A filter setting change
     rebuilds the filter, which then starts again from the next samples (a fraction of a second
-    for the paper filter, its start-up averaging for the quaternion filter)."""
+    for the paper filter, its start-up averaging for the quaternion filter). A new calibration
+    result restarts the filter too: what it learned from the old calibration (the magnetic
+    reference's norm and dip, the gyro bias, the heading) would otherwise fight the new one, e.g.
+    a corrected field taken for a magnetic disturbance; so the filter is told which sensors were
+    recalibrated (`recalibrated`, else a full reset)."""
 
     def __init__(self, service):
         self.service = service
         self.filter_rebuilds = 0
+        self.filter_restarts = 0
         service.registry.subscribe_commit(self._on_commit)
 
     def _on_commit(self, changed) -> None:
@@ -198,6 +208,16 @@ class LiveSettings:
             sampler.filter = build_filter(registry)
             self.filter_rebuilds += 1
             log.info("filter %s rebuilt (%s changed)", current, ", ".join(sorted(names)))
+        elif names & CALIBRATION_RESULTS:
+            sensors = {SENSOR_OF_PREFIX[p] for n in names for p in SENSOR_OF_PREFIX if n.startswith(p)}
+            if sensors:
+                recalibrated = getattr(sampler.filter, "recalibrated", None)
+                if recalibrated is not None:
+                    recalibrated(sensors)
+                else:
+                    sampler.filter.reset()
+                self.filter_restarts += 1
+                log.info("filter %s told of the new %s calibration", current, ", ".join(sorted(sensors)))
 
 
 def install(service) -> LiveSettings:

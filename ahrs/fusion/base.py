@@ -26,6 +26,9 @@ class OrientationFilter(Protocol):
         """Forget the state; the next samples start the filter again from rest."""
         ...
 
+    # Optional: `recalibrated(sensors: Iterable[str])` — a sensor's calibration changed ("gyro",
+    # "accel", "mag"); forget what was learned from the old one. Callers fall back to reset().
+
 
 def _quaternion(**settings: Any) -> OrientationFilter:
     from .quaternion import QuaternionFilter, QuaternionSettings

@@ -36,6 +36,7 @@ into true north. Plain floats and inlined algebra: this runs per sample in CPyth
 from __future__ import annotations
 
 import math
+from typing import Iterable
 from dataclasses import dataclass
 
 from ..types import Estimate, Quat, Vec3
@@ -166,6 +167,32 @@ class QuaternionFilter:
         self._mag_reject_t_s = 0.0
         self._mag_disturbed = False
         self._mag_ignored = False
+        self._mag_adopt = False                      # trust the field, take the reference at the next rest
+
+    def recalibrated(self, sensors: Iterable[str]) -> None:
+        """A sensor's calibration changed ("gyro", "accel", "mag"): forget what was learned from
+        the old one and keep the rest of the state.
+
+        gyro: the bias estimate goes (the new zero rate already removes the bias it tracked);
+        accel: the low-pass restarts from its start-up mean; mag: the field is trusted (no
+        disturbance rejection: a calibration just vouched for it) until the next rest, where it
+        becomes the new reference, and the heading restarts from its start-up average, so a
+        corrected field is neither rejected nor blended in slowly.
+        """
+        sensors = set(sensors)
+        if "gyro" in sensors:
+            self._bias = (0.0, 0.0, 0.0)
+            self._blk, self._blk_prev = [0.0, 0.0, 0.0, 0.0], None
+            self._mb_s1 = self._mb_s2 = None
+        if "accel" in sensors:
+            self._acc_n, self._acc_init_s, self._lp = 0, 0.0, (0.0, 0.0, 0.0)
+        if "mag" in sensors:
+            self._mag_n = 0
+            self._mag_ref_norm = self._mag_ref_dip = 0.0
+            self._mag_cand_norm, self._mag_cand_t_s = -1.0, 0.0
+            self._mag_disturbed = self._mag_ignored = False
+            self._mag_reject_t_s = 0.0
+            self._mag_adopt = True
 
     # ---- update -------------------------------------------------------------------------------
     def update(self, t_s: float, gyro_rad_s: Vec3 | None, accel_m_s2: Vec3 | None,
@@ -462,6 +489,15 @@ class QuaternionFilter:
             self._mag_cur_norm += kc * (norm - self._mag_cur_norm)
             self._mag_cur_dip += kc * (dip - self._mag_cur_dip)
         cn, cd = self._mag_cur_norm, self._mag_cur_dip
+        if self._mag_adopt:
+            # After a recalibration the field is trusted until the next rest, where it becomes the
+            # reference (taken while turning, the dip would carry the inclination error of the moment).
+            if self._rest:
+                self._mag_adopt = False
+                self._mag_ref_norm, self._mag_ref_dip = cn, cd
+                self._mag_cand_norm, self._mag_cand_dip, self._mag_cand_t_s = cn, cd, 0.0
+                self._mag_undist_t_s = s.mag_min_undisturbed_s
+            return k
         kr = self._k_ref
         ref_n = self._mag_ref_norm
         if ref_n > 0.0 and abs(cn - ref_n) < s.mag_norm_th * ref_n and abs(cd - self._mag_ref_dip) < s.mag_dip_th_rad:

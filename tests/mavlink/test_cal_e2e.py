@@ -30,9 +30,8 @@ FAST = CalSettings(level_samples=100, accel_pose_samples=100, still_timeout_s=3.
 POSE_NAMES = {1: "level", 2: "left", 3: "right", 4: "nosedown", 5: "noseup", 6: "back"}
 TILTED = quat.from_euler_zyx(math.radians(20), math.radians(-15), math.radians(60))   # FRD body
 SEED = 5
-# The filter follows a new model quickly. Magnetic-disturbance rejection off: it learned the
-# uncalibrated field's norm and dip, so it would take the corrected field for a disturbance.
-FAST_HEADING = {"AHRS_QF_TAU_MAG": 1.0, "AHRS_QF_TAU_ACC": 1.0, "AHRS_QF_MAG_REJ": 0}
+# The filter follows a new model quickly (it restarts on every new calibration result).
+FAST_HEADING = {"AHRS_QF_TAU_MAG": 1.0, "AHRS_QF_TAU_ACC": 1.0}
 
 
 def sensor_q(q_body):

@@ -150,7 +150,7 @@ def test_planar_compass_flat_turn(stack):
     errors = ErrorModel(mag=MagErrors(hard_iron_gauss=(0.08, -0.05, 0.03),
                                       soft_iron=((1.05, 0, 0), (0, 0.95, 0), (0, 0, 1.0)), noise_gauss=0.003))
     b = make_bench(stack, Still(pose_quaternion("z_up", 0.0)), errors,
-                   values={"AHRS_QF_TAU_MAG": 1.0, "AHRS_QF_MAG_REJ": 0})
+                   values={"AHRS_QF_TAU_MAG": 1.0})
     b.wait_clock(b.unit.clock.now_s() + 3.0)
     _, heading_before = b.attitude_error_deg()
     b.command(CAL, 0, 1)
