@@ -1,15 +1,17 @@
 """Level trim, PREFLIGHT_CALIBRATION p5=2, and the simple accelerometer calibration, p5=4
 (reference/mavlink.md §6.c, §6.d; MAVProxy `ahrstrim` / `accelcalsimple`, clients.md §3.4).
 
-Level: a still window of *calibrated* accelerometer readings (the current accel model applied)
+Level: a still window of *calibrated* accelerometer readings (the current accel model applied),
+taken into the flat-board frame of the mounting (`ahrs.frames.flat_from_sensor`, AHRS_ORIENT),
 gives the board's tilt on a level vehicle; written as AHRS_TRIM_X/Y (body axes, converted from
-the fit's sensor-frame angles by `mavlink.settings.trim_values`). Success text as ArduPilot's
-"Trim OK: roll=… pitch=…".
+the fit's flat-frame angles by `mavlink.settings.trim_values`), applied by the service with the
+mounting (`ahrs.frames.trimmed_mounting`). Success text as ArduPilot's "Trim OK: roll=… pitch=…".
 
-Simple accel: one level pose (ArduPilot simple_accel_cal, PX4 "quick" cal): the board is assumed
+Simple accel: one level pose (ArduPilot simple_accel_cal, PX4 "quick" cal): the vehicle is assumed
 level, the current accel matrix is kept and the offsets are set so the reading becomes +1 g on
-sensor Z (specific force up, ahrs/types.py). Tilt of the surface becomes offset error, which is
-why the six-pose calibration (p5=1) is the accurate one.
+the axis that is up for the mounting (+Z of the flat-board frame; specific force up,
+ahrs/types.py). Tilt of the surface becomes offset error, which is why the six-pose calibration
+(p5=1) is the accurate one.
 """
 from __future__ import annotations
 
@@ -17,6 +19,7 @@ import math
 
 import numpy as np
 
+from ahrs import frames, quat
 from ahrs.calibration import AccelModel, LevelCalSession
 from ahrs.calibration.level import G_M_S2
 from ahrs.types import AccelSample
@@ -25,18 +28,25 @@ from ..settings import accel_values, trim_values
 from .session_flow import SessionFlow
 
 
+def flat_frame(cal):
+    """q_flat_sensor of the unit's mounting (AHRS_ORIENT): level means +Z up in that frame."""
+    return frames.flat_from_sensor(cal.service.registry.get_int("AHRS_ORIENT"))
+
+
 class LevelFlow(SessionFlow):
     kind, title = "level", "Level"
     start_text = "Level calibration: keep the vehicle level and still"
 
     def __init__(self, cal, request):
         s = cal.settings
+        self._q_flat = flat_frame(cal)
         super().__init__(cal, request, LevelCalSession(s.level_samples, still_timeout_s=s.still_timeout_s,
                                                        sample_timeout_s=s.sample_timeout_s))
 
     def feed(self, sample, now_s: float) -> None:
         if isinstance(sample, AccelSample):
-            self.session.add_sample(self.cal.models.accel.apply(sample.accel_m_s2), now_s)
+            a = self.cal.models.accel.apply(sample.accel_m_s2)
+            self.session.add_sample(quat.rotate(self._q_flat, a), now_s)
 
     def result_values(self) -> dict[str, float]:
         fit = self.session.result
@@ -65,17 +75,21 @@ class SimpleAccelFlow(SessionFlow):
     def __init__(self, cal, request):
         s = cal.settings
         self._matrix = np.asarray(cal.models.accel.matrix, float)
+        self._q_flat = flat_frame(cal)
         session = _MeanLevelSession(s.level_samples, still_timeout_s=s.still_timeout_s,
                                     sample_timeout_s=s.sample_timeout_s)
         super().__init__(cal, request, session)
 
     def feed(self, sample, now_s: float) -> None:
         if isinstance(sample, AccelSample):
-            self.session.add_sample(tuple(self._matrix @ np.asarray(sample.accel_m_s2, float)), now_s)
+            a = tuple(float(x) for x in self._matrix @ np.asarray(sample.accel_m_s2, float))
+            self.session.add_sample(quat.rotate(self._q_flat, a), now_s)      # flat-board frame
 
     def result_values(self) -> dict[str, float]:
         self.session.result.matrix()                   # raises CalibrationFailed unless OK
-        offset = np.array([0.0, 0.0, G_M_S2]) - self.session.mean_m_s2
+        # (0, 0, g) - mean in the flat frame, taken back into the sensor frame.
+        offset = quat.rotate(quat.conj(self._q_flat), tuple(float(x) for x in
+                                                            np.array([0.0, 0.0, G_M_S2]) - self.session.mean_m_s2))
         model = AccelModel(tuple(tuple(float(x) for x in row) for row in self._matrix),  # type: ignore[arg-type]
                            tuple(float(x) for x in offset))  # type: ignore[arg-type]
         return accel_values(model)

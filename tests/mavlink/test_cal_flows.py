@@ -122,21 +122,30 @@ def test_result_codes_denied(stack):
     assert b.ack(M.MAV_CMD_DO_ACCEPT_MAG_CAL).result == M.MAV_RESULT_ACCEPTED
 
 
-def test_level_trim_measures_the_board_tilt(stack):
+@pytest.mark.parametrize("orientation", [0, 2, 8])     # flat; yawed 90°; upside down (AHRS_ORIENT)
+def test_level_trim_measures_the_board_tilt_and_levels_the_attitude(stack, orientation):
     roll, pitch = math.radians(3.0), math.radians(-2.0)
-    from ahrs import quat
-    board = quat.from_euler_zyx(roll, pitch, math.radians(40))
-    b = make_bench(stack, Still(sensor_q(board)), ErrorModel.noise_only())
+    from ahrs import frames, quat
+    board = quat.from_euler_zyx(roll, pitch, math.radians(40))          # the vehicle is level, yaw 40°
+    b = make_bench(stack, Still(quat.mul(board, quat.conj(frames.mounting(orientation)))),
+                   ErrorModel.noise_only(), values={"AHRS_ORIENT": orientation})
     b.command(CAL, 0, 0, 0, 0, 2)                                         # MAVProxy `ahrstrim`
     assert acks_until_final(b, CAL)[-1].result == M.MAV_RESULT_ACCEPTED
     trim = (b.registry.get("AHRS_TRIM_X"), b.registry.get("AHRS_TRIM_Y"))
-    print(f"level: AHRS_TRIM {np.degrees(trim).round(3)}° vs board roll/pitch 3.000/-2.000°")
+    print(f"level (AHRS_ORIENT {orientation}): AHRS_TRIM {np.degrees(trim).round(3)}° vs board "
+          "roll/pitch 3.000/-2.000°")
     assert wait_text(b, lambda t: t.startswith("Trim OK: roll="))
     assert trim == pytest.approx((roll, pitch), abs=math.radians(0.1))      # body FRD roll and pitch
+    # Applied with the mounting: the level vehicle now reads level, its heading unchanged.
+    att = collect(b.gcs, "ATTITUDE", 10, 5.0)[-1]
+    assert (math.degrees(att.roll), math.degrees(att.pitch)) == pytest.approx((0.0, 0.0), abs=0.3)
+    assert math.degrees(att.yaw) == pytest.approx(40.0, abs=3.0)
 
 
-def test_simple_accel_on_a_level_board(stack):
-    b = make_bench(stack, Still(pose_quaternion("z_up", 25.0)), ErrorModel.typical(SEED))
+@pytest.mark.parametrize("orientation, face", [(0, "z_up"), (8, "z_down")])   # flat; upside down
+def test_simple_accel_on_a_level_board(stack, orientation, face):
+    b = make_bench(stack, Still(pose_quaternion(face, 25.0)), ErrorModel.typical(SEED),
+                   values={"AHRS_ORIENT": orientation})
     b.command(CAL, 0, 0, 0, 0, 4)                                         # MAVProxy `accelcalsimple`
     assert acks_until_final(b, CAL)[-1].result == M.MAV_RESULT_ACCEPTED
     imu = collect(b.gcs, "SCALED_IMU", 20, 5.0)[5:]                       # mG, FRD body: level = (0, 0, -1000)
