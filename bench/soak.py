@@ -3,7 +3,7 @@ that memory and CPU stay flat, and the ATTITUDE rate holds.
 
     python bench/soak.py --seconds 120            # real time, a subprocess unit
     python bench/soak.py --sim-hours 2            # simulated time (FakeClock), faults and hostile
-                                                  # input mixed in; memory by tracemalloc
+                                                  # input mixed in; memory: RSS and live objects
 
 Real mode load: two ground stations watching ATTITUDE (one sends PARAM_REQUEST_LIST every 5 s), and
 a third station sending PARAM_REQUEST_READ/commands at ~200 Hz. RSS (VmRSS) and CPU (utime+stime
@@ -123,7 +123,6 @@ def simulated(args) -> int:
     import gc
     import random
     import tempfile
-    import tracemalloc
 
     from tests.mavlink import fuzzgen
     from tests.mavlink.faultrig import Rig
@@ -134,7 +133,6 @@ def simulated(args) -> int:
         target_peer = 0
         inputs = fuzzgen.datagrams(args.seed, 10 ** 9)
         faults = 0
-        tracemalloc.start()
         rows = []
         minutes = int(args.sim_hours * 60)
         for minute in range(minutes):
@@ -154,16 +152,19 @@ def simulated(args) -> int:
             rig.sim.clear_faults()
             if minute % 10 == 9:
                 gc.collect()
-                cur, _ = tracemalloc.get_traced_memory()
-                rows.append((minute + 1, cur))
-                print(f"{minute + 1:5d} min simulated: {cur / 1024:8.0f} KiB traced", flush=True)
-        tracemalloc.stop()
+                rows.append((minute + 1, _rss_kib(os.getpid()), len(gc.get_objects())))
+                print(f"{minute + 1:5d} min simulated: RSS {rows[-1][1]:7d} KiB, {rows[-1][2]} live objects",
+                      flush=True)
         rig.service.close()
-    grow = rows[-1][1] - rows[0][1] if len(rows) > 1 else 0
-    ok = grow <= 0.10 * rows[0][1] + 512 * 1024 if rows else False
-    print(f"simulated {args.sim_hours} h: {faults} fault episodes, {target_peer} hostile inputs; traced memory "
-          f"{rows[0][1] / 1024:.0f} -> {rows[-1][1] / 1024:.0f} KiB ({grow / 1024:+.0f}): "
-          + ("FLAT" if ok else "NOT FLAT"))
+    if len(rows) < 3:
+        print("too short a run for a verdict (at least 30 simulated minutes)")
+        return 1
+    base = rows[1]                                     # after the first 20 minutes (warm-up)
+    grow_kib, grow_obj = rows[-1][1] - base[1], rows[-1][2] - base[2]
+    ok = grow_kib <= 0.05 * base[1] + 1024 and grow_obj <= 0.02 * base[2] + 2000
+    print(f"simulated {args.sim_hours} h: {faults} fault episodes, {target_peer} hostile inputs; from minute "
+          f"{base[0]} to {rows[-1][0]}: RSS {base[1]} -> {rows[-1][1]} KiB ({grow_kib:+d}), live objects "
+          f"{base[2]} -> {rows[-1][2]} ({grow_obj:+d}): " + ("FLAT" if ok else "NOT FLAT"))
     return 0 if ok else 1
 
 

@@ -67,7 +67,9 @@ class BackoffBoard:
         now = self._clock.now_s()
         if st.failures and now < st.retry_s and st.last_error is not None:
             st.skipped += 1
-            raise st.last_error
+            # the same error again, with a fresh traceback (re-raising one object grows its
+            # traceback by a frame each time: found by bench/soak.py --sim-hours)
+            raise st.last_error.with_traceback(None)
         st.attempts += 1
         try:
             value = fn()

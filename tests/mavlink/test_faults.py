@@ -104,3 +104,21 @@ def test_bus_stops_answering_then_comes_back():
         assert _healthy(after, s)[-1]
     assert of_type(after, "HEARTBEAT")[-1].system_status != M.MAV_STATE_CRITICAL
     assert _attitude_hz(after[-50:], 2.0) > 0
+
+
+def test_a_long_absence_costs_nothing_that_grows():
+    """A minute without the magnetometer: retries back off to BACKOFF_MAX_S and the re-raised
+    error does not accumulate a traceback (it once grew by a frame per poll)."""
+    import traceback
+
+    from mavlink import sensor_faults
+    rig = Rig(seed=7)
+    rig.run(1.0)
+    rig.sim.faults("mag").present = False
+    st = rig.service.sensor_faults.backoff["mag"]
+    rig.run(60.0)
+    tried = st.attempts
+    rig.run(20.0)
+    assert st.attempts - tried <= 20 / sensor_faults.BACKOFF_MAX_S + 1
+    assert st.skipped > 1000
+    assert len(traceback.extract_tb(st.last_error.__traceback__)) < 10
