@@ -422,18 +422,28 @@ class Service:
         registered: dict[int, LinkState] = {}
         try:
             while not stop.is_set():
-                wanted = {fd: s for s in self.links for fd in [s.link.fileno(), *s.link.extra_filenos()]}
-                for fd in set(registered) - set(wanted):
-                    selector.unregister(fd)
-                    del registered[fd]
-                for fd, s in wanted.items():
-                    if fd not in registered:
-                        selector.register(fd, selectors.EVENT_READ, s)
-                        registered[fd] = s
                 deadline = self.tick()
-                self.poll_links(max(0.0, min(deadline - self.clock.now_s(), 0.1)), selector)
+                # Sync after tick(): a send there may have closed a lost serial port's descriptor.
+                self._sync_selector(selector, registered)
+                try:
+                    self.poll_links(max(0.0, min(deadline - self.clock.now_s(), 0.1)), selector)
+                except (OSError, ValueError) as err:      # a descriptor closed under select (EBADF)
+                    log.debug("select: %s; descriptors registered again", err)
+                    selector.close()
+                    selector, registered = selectors.SelectSelector(), {}
         finally:
             selector.close()
+
+    def _sync_selector(self, selector: selectors.BaseSelector, registered: dict[int, LinkState]) -> None:
+        """Register exactly the links' current descriptors (they change: TCP clients, reopened ports)."""
+        wanted = {fd: s for s in self.links for fd in [s.link.fileno(), *s.link.extra_filenos()]}
+        for fd in [fd for fd, s in registered.items() if wanted.get(fd) is not s]:
+            selector.unregister(fd)
+            del registered[fd]
+        for fd, s in wanted.items():
+            if fd not in registered:
+                selector.register(fd, selectors.EVENT_READ, s)
+                registered[fd] = s
 
     def close(self) -> None:
         for state in self.links:

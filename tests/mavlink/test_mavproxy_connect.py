@@ -82,5 +82,12 @@ def test_mavproxy_connects_shows_attitude_and_does_not_complain(tmp_path):
             mp.close()
         while not mp._q.empty():
             mp.lines.append(mp._q.get())
-    complaints = [ln for ln in mp.lines if any(c in ln for c in COMPLAINTS)]
+    # Everything MAVProxy printed while connected; its own teardown ("Unloading module ...", where
+    # its threads sometimes race at exit) says nothing about the unit.
+    session = mp.lines
+    for i, ln in enumerate(mp.lines):
+        if ln.startswith("Unloading module"):
+            session = mp.lines[:i]
+            break
+    complaints = [ln for ln in session if any(c in ln for c in COMPLAINTS)]
     assert not complaints, "\n".join(mp.lines)
