@@ -146,7 +146,7 @@ class ParamProtocol:
         name = _name(m.param_id)
         try:
             index = self._lookup(name, m.param_index)
-        except UnknownParam as err:
+        except UnknownParam:
             self._tell(f"No parameter {name}" if m.param_index == INDEX_BY_NAME else
                        f"No parameter at index {m.param_index}")
             self._error(inbound, name, m.param_index, M.MAV_PARAM_ERROR_DOES_NOT_EXIST)

@@ -18,7 +18,6 @@ Parameter layouts are ArduPilot's (reference mavlink.md §5.6, params/table.py):
 """
 from __future__ import annotations
 
-import dataclasses
 import logging
 from typing import Any, Mapping
 

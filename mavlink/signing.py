@@ -52,6 +52,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
+from params.store import fsync_directory, write_atomically
+
 log = logging.getLogger(__name__)
 
 KEY_BYTES = 32
@@ -170,26 +172,7 @@ class KeyStore:
         """Atomically replace the file (mode 0600 from creation). Raises OSError."""
         if not self.directory.exists():
             self.directory.mkdir(parents=True, mode=0o700, exist_ok=True)
-        data = render(record)
-        tmp = self.path.with_name(f".{self.path.name}.tmp-{os.getpid()}")
-        try:
-            fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC | getattr(os, "O_NOFOLLOW", 0), 0o600)
-            try:
-                os.fchmod(fd, 0o600)              # whatever the umask
-                view = memoryview(data)
-                while view:
-                    view = view[os.write(fd, view):]
-                os.fsync(fd)
-            finally:
-                os.close(fd)
-            os.replace(tmp, self.path)
-        except BaseException:
-            try:
-                tmp.unlink()
-            except OSError:
-                pass
-            raise
-        _fsync_directory(self.directory)
+        write_atomically(self.path, render(record), 0o600)
 
     def remove(self) -> bool:
         """Delete the key file; True if there was one."""
@@ -197,7 +180,7 @@ class KeyStore:
             self.path.unlink()
         except FileNotFoundError:
             return False
-        _fsync_directory(self.directory)
+        fsync_directory(self.directory)
         return True
 
 
@@ -223,19 +206,6 @@ def parse(data: bytes, where: object = "<key file>") -> KeyRecord:
     if isinstance(ts, bool) or not isinstance(ts, int) or not 0 <= ts <= TIMESTAMP_MAX:
         raise KeyFileError(f"{where}: bad timestamp")
     return KeyRecord(key, ts)
-
-
-def _fsync_directory(directory: Path) -> None:
-    try:
-        fd = os.open(directory, os.O_RDONLY)
-    except OSError:
-        return
-    try:
-        os.fsync(fd)
-    except OSError:
-        pass
-    finally:
-        os.close(fd)
 
 
 def generate_key() -> bytes:

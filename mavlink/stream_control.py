@@ -18,8 +18,6 @@ Choices (ArduPilot's behaviour as the model, §3.1):
 """
 from __future__ import annotations
 
-from params.errors import UnknownParam
-
 from .codec import M
 from .commands import CommandRequest
 
@@ -136,7 +134,9 @@ class StreamControl:
         m = inbound.msg
         state = svc.state_of(inbound.link)
         ids = list(self.groups) if m.req_stream_id == M.MAV_DATA_STREAM_ALL else [m.req_stream_id]
-        hz = float(m.req_message_rate) if m.start_stop else 0.0
+        # capped at the sensor rate, as SET_MESSAGE_INTERVAL is (uint16 Hz would let one request
+        # run SYS_STATUS at 65 kHz: found by the fuzz soak, issue 9)
+        hz = min(float(m.req_message_rate), 1.0 / svc.sampler.period_s) if m.start_stop else 0.0
         defaults = svc.default_rates()
         for sid in ids:
             members, optional = self.groups.get(sid, ((), ()))

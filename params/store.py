@@ -97,25 +97,32 @@ class ParamStore:
         """Atomically replace the file with `values` (name -> number). Raises OSError on failure,
         leaving the old file as it was."""
         self.directory.mkdir(parents=True, exist_ok=True)
-        data = render(values)
-        tmp = self.path.with_name(f".{self.path.name}.tmp-{os.getpid()}")
+        write_atomically(self.path, render(values), 0o644)
+
+
+def write_atomically(path: Path, data: bytes, mode: int) -> None:
+    """Replace `path` with `data` so that a crash at any moment leaves the old or the new file:
+    a temporary file beside it (created with `mode`, never following a link), fsync, rename,
+    fsync of the directory. Raises OSError, leaving the old file as it was."""
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    try:
+        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC | getattr(os, "O_NOFOLLOW", 0), mode)
         try:
-            fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
-            try:
-                view = memoryview(data)
-                while view:
-                    view = view[os.write(fd, view):]
-                os.fsync(fd)
-            finally:
-                os.close(fd)
-            os.replace(tmp, self.path)
-        except BaseException:
-            try:
-                tmp.unlink()
-            except OSError:
-                pass
-            raise
-        fsync_directory(self.directory)
+            os.fchmod(fd, mode)                   # whatever the umask
+            view = memoryview(data)
+            while view:
+                view = view[os.write(fd, view):]
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            tmp.unlink()
+        except OSError:
+            pass
+        raise
+    fsync_directory(path.parent)
 
 
 def fsync_directory(directory: Path) -> None:

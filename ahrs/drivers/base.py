@@ -6,6 +6,7 @@ No I/O beyond the bus seam, no sleeps, no module-level mutable state. Must not i
 from __future__ import annotations
 
 import math
+import struct
 from dataclasses import dataclass, field
 from typing import Iterable
 
@@ -64,6 +65,22 @@ class SensorHealth:
     @property
     def ok(self) -> bool:
         return not self.saturated_axes and not self.stuck_axes
+
+
+def read_status_xyz(bus: I2CBus, addr: int, status_reg: int, ready_mask: int, settle: "Settle",
+                    health: SensorHealth, clip: tuple[int, int]) -> tuple[int, tuple[int, int, int]] | None:
+    """One burst of STATUS then X, Y, Z (little-endian int16) from `status_reg`, auto-increment on
+    (reference §5.2: status folded into the data transaction, no torn samples).
+
+    Returns (status byte, raw counts) for a new sample past the settling ones, else None, and
+    updates `health` from it.
+    """
+    data = bus.read(addr, status_reg | AUTO_INCREMENT, 7)
+    if not data[0] & ready_mask or settle.drop():
+        return None
+    raw = struct.unpack_from("<3h", data, 1)
+    health.observe(raw, clip)
+    return data[0], raw
 
 
 class Settle:

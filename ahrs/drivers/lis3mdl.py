@@ -11,14 +11,13 @@ Rate: the nearest to SPEC §1's 220 Hz is FAST_ODR in ultra-high-performance mod
 """
 from __future__ import annotations
 
-import struct
 from dataclasses import dataclass
 from enum import IntEnum
 
 from ..bus import I2CBus
 from ..clock import Clock
 from ..types import MagSample
-from .base import AUTO_INCREMENT, SensorHealth, Settle, check_choice, write_registers
+from .base import SensorHealth, Settle, check_choice, read_status_xyz, write_registers
 
 
 class Reg(IntEnum):
@@ -97,11 +96,10 @@ class Lis3mdlMag:
         return self.bus.read(self.addr, Reg.CTRL_REG3, 1)[0] == CTRL3_MD_CONTINUOUS
 
     def read(self) -> MagSample | None:
-        data = self.bus.read(self.addr, Reg.STATUS_REG | AUTO_INCREMENT, 7)
-        if not data[0] & STATUS_ZYXDA or self._settle.drop():
+        got = read_status_xyz(self.bus, self.addr, Reg.STATUS_REG, STATUS_ZYXDA, self._settle, self.health, CLIP)
+        if got is None:
             return None
-        raw = struct.unpack_from("<3h", data, 1)
-        self.health.observe(raw, CLIP)
+        _, raw = got
         s = self._scale
         return MagSample(self.clock.now_s(), (raw[0] * s, raw[1] * s, raw[2] * s), raw,
                          valid=not self.health.saturated_axes)

@@ -18,7 +18,7 @@ from enum import IntEnum
 from ..bus import I2CBus
 from ..clock import Clock
 from ..types import AccelSample, MagSample
-from .base import AUTO_INCREMENT, G_M_S2, SensorHealth, Settle, check_choice, write_registers
+from .base import G_M_S2, SensorHealth, Settle, check_choice, read_status_xyz, write_registers
 
 MAG_OVERFLOW = -4096
 
@@ -171,12 +171,11 @@ class Lsm303Accel:
         return self.bus.read(self.addr, AccelReg.CTRL_REG1_A, 1)[0] == self.config.registers()[-1][1]
 
     def read(self) -> AccelSample | None:
-        data = self.bus.read(self.addr, AccelReg.STATUS_REG_A | AUTO_INCREMENT, 7)
-        status = data[0]
-        if not status & ACCEL_STATUS_ZYXDA or self._settle.drop():
+        got = read_status_xyz(self.bus, self.addr, AccelReg.STATUS_REG_A, ACCEL_STATUS_ZYXDA, self._settle,
+                              self.health, ACCEL_CLIP)
+        if got is None:
             return None
-        raw = struct.unpack_from("<3h", data, 1)
-        self.health.observe(raw, ACCEL_CLIP)
+        status, raw = got
         # Left-justified: the arithmetic value of the word already carries the 12 bits × 16.
         s = self._scale
         return AccelSample(self.clock.now_s(), (raw[0] * s, raw[1] * s, raw[2] * s), raw,

@@ -11,14 +11,13 @@ burst from 0xA7. Magnetometer: STATUS_M + data in one 7-byte burst from 0x87.
 """
 from __future__ import annotations
 
-import struct
 from dataclasses import dataclass
 from enum import IntEnum
 
 from ..bus import I2CBus
 from ..clock import Clock
 from ..types import AccelSample, MagSample
-from .base import AUTO_INCREMENT, G_M_S2, SensorHealth, Settle, check_choice, write_registers
+from .base import G_M_S2, SensorHealth, Settle, check_choice, read_status_xyz, write_registers
 
 
 class Reg(IntEnum):
@@ -118,14 +117,13 @@ class Lsm303dAccel:
         return self.bus.read(self.addr, Reg.CTRL1, 1)[0] == self.config.accel_registers()[-1][1]
 
     def read(self) -> AccelSample | None:
-        data = self.bus.read(self.addr, Reg.STATUS_A | AUTO_INCREMENT, 7)
-        if not data[0] & STATUS_ZYXDA or self._settle.drop():
+        got = read_status_xyz(self.bus, self.addr, Reg.STATUS_A, STATUS_ZYXDA, self._settle, self.health, CLIP)
+        if got is None:
             return None
-        raw = struct.unpack_from("<3h", data, 1)
-        self.health.observe(raw, CLIP)
+        status, raw = got
         s = self._scale
         return AccelSample(self.clock.now_s(), (raw[0] * s, raw[1] * s, raw[2] * s), raw,
-                           overrun=bool(data[0] & STATUS_ZYXOR))
+                           overrun=bool(status & STATUS_ZYXOR))
 
 
 class Lsm303dMag:
@@ -143,11 +141,10 @@ class Lsm303dMag:
         return self.bus.read(self.addr, Reg.CTRL7, 1)[0] == CTRL7_MD_CONTINUOUS
 
     def read(self) -> MagSample | None:
-        data = self.bus.read(self.addr, Reg.STATUS_M | AUTO_INCREMENT, 7)
-        if not data[0] & STATUS_ZYXDA or self._settle.drop():
+        got = read_status_xyz(self.bus, self.addr, Reg.STATUS_M, STATUS_ZYXDA, self._settle, self.health, CLIP)
+        if got is None:
             return None
-        raw = struct.unpack_from("<3h", data, 1)
-        self.health.observe(raw, CLIP)
+        _, raw = got
         s = self._scale
         # 16-bit output: no overflow marker; a clipped axis is flagged in `health`.
         return MagSample(self.clock.now_s(), (raw[0] * s, raw[1] * s, raw[2] * s), raw,

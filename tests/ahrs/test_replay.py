@@ -3,7 +3,6 @@ from __future__ import annotations
 
 import io
 import math
-import os
 from pathlib import Path
 
 import pytest
@@ -84,17 +83,19 @@ def test_settings_override_on_the_command_line(tmp_path):
 
 
 @pytest.mark.skipif(not (SHARED / "data" / "broad").is_dir(), reason="BROAD data not available")
-def test_broad_recording_replays_quickly_and_stays_close(tmp_path):
-    """Optional: one real recording (only where /work/shared exists)."""
-    import time
+def test_broad_recording_replays_close_to_the_ground_truth(tmp_path):
+    """Optional: one real recording (only where ../shared exists), against its optical truth."""
     import numpy as np
     with np.load(SHARED / "data" / "broad" / "05_undisturbed_slow_rotation_with_breaks_B.npz") as z:
         t, gyr, acc, mag, q_true = z["t"][:20000], z["gyr"][:20000], z["acc"][:20000], z["mag"][:20000], z["quat"][:20000]
     src = tmp_path / "in.csv"
     np.savetxt(src, np.column_stack([t, gyr, acc, mag]), delimiter=",", fmt="%.17g", header=HEADER.strip(), comments="")
     out = tmp_path / "out.csv"
-    t0 = time.perf_counter()
     assert replay_cmd.main(["--input", str(src), "--output", str(out)]) == 0
-    assert time.perf_counter() - t0 < 10.0
     q = np.loadtxt(out, delimiter=",", skiprows=1)[:, 1:]
     assert q.shape == (20000, 4)
+    # Into the dataset's ENU frame (data/broad/README.md): q_ENU = (0, √½, √½, 0) ⊗ q_NED.
+    c = (0.0, math.sqrt(0.5), math.sqrt(0.5), 0.0)
+    err = [math.degrees(quat.angle_between(quat.mul(c, tuple(q[k])), tuple(float(x) for x in q_true[k])))
+           for k in range(2000, 20000, 50) if not np.isnan(q_true[k]).any()]
+    assert math.sqrt(sum(e * e for e in err) / len(err)) < 3.0

@@ -17,7 +17,7 @@ import pytest
 from ahrs import frames, quat
 from ahrs.sim.errors import ErrorModel
 from ahrs.sim.motion import Still
-from ahrs.sim.operator import ACCELCAL_POSES, pose_quaternion
+from ahrs.sim.operator import ACCELCAL_POSES
 from mavlink.calibration import CalSettings
 from mavlink.unit import UnitOptions
 

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from ahrs.calibration.models import AccelModel, GyroModel, MagModel, SensorModels
+from ahrs.calibration.models import AccelModel, GyroModel, MagModel
 from ahrs.clock import FakeClock
 from ahrs.drivers.minimu9 import open_board
 from ahrs.fusion.paper import PaperSettings
@@ -19,7 +19,7 @@ from params.errors import ParamError
 from params.registry import Registry
 from params.table import f32
 
-from .harness import gcs_listening, gcs_port, mavutil
+from .harness import gcs_listening, gcs_port
 
 
 def test_defaults_give_identity_models_and_the_filters_own_defaults():
