@@ -45,6 +45,8 @@ def main(argv=None) -> int:
             finally:
                 target.close()
         bad = r["violations"] + r["handler_errors"] + ([] if store_ok else ["parameter file invalid"])
+        if r["max_stream_hz"] > r["sensor_hz"] + 1e-6:
+            bad.append(f"a stream runs at {r['max_stream_hz']:.0f} Hz")
         if r["probes_failed"]:
             bad.append(f"{r['probes_failed']} probes unanswered")
         totals["inputs"] += n

@@ -353,5 +353,7 @@ def run_campaign(target: Target, seed: int, count: int, stream: bool = False, pr
     target.advance(0.05)
     if not target.probe():
         probes_failed += 1
-    return {"inputs": count, "bytes": target.bytes_fed, "kinds": kinds, "probes_failed": probes_failed,
+    max_hz = max((hz for st in target.service.links for hz in st.streams.rates_hz().values()), default=0.0)
+    return {"inputs": count, "bytes": target.bytes_fed, "max_stream_hz": max_hz,
+            "sensor_hz": 1.0 / target.service.sampler.period_s, "kinds": kinds, "probes_failed": probes_failed,
             "violations": list(target.violations), "handler_errors": list(target.handler_errors)}

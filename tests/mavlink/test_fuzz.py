@@ -24,6 +24,7 @@ def _check(result: dict, target: fuzzgen.Target) -> None:
     assert result["handler_errors"] == []
     assert target.store_valid()
     assert set(result["kinds"]) == set(fuzzgen.KINDS)
+    assert result["max_stream_hz"] <= result["sensor_hz"] + 1e-6, "no request makes a stream outrun the sensor"
 
 
 @pytest.mark.parametrize("seed", [1, 2])
