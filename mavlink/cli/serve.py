@@ -25,6 +25,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--mavlink", action="append", metavar="CONN",
                    help="a MAVLink link, repeatable: udpout:HOST:PORT, udpin:HOST:PORT, tcpin:HOST:PORT "
                         f"or DEVICE[,BAUD] (default {DEFAULT_LINK})")
+    p.add_argument("--board", choices=("v0", "v1", "v2", "v3", "v5", "v6"), metavar="VERSION",
+                   help="force the MinIMU-9 version (v0, v1, v2, v3, v5, v6) instead of detecting it by "
+                        "WHO_AM_I: each chip must still answer (see `minimu-ahrs probe`)")
     p.add_argument("--seed", type=int, default=0, help="simulator seed (with --imu sim)")
     p.add_argument("--profile", choices=[p.name.lower() for p in Profile],
                    help="identity (parameter MAV_PROFILE): standalone vehicle at compid 1 (default), "
@@ -72,7 +75,7 @@ def run(args: argparse.Namespace) -> int:
     for name, value in identity_overrides(args).items():
         registry.set(name, value)
     specs = [parse_link(text) for text in (args.mavlink or [DEFAULT_LINK])]
-    _, board, _ = open_imu(args.imu, clock, seed=args.seed)
+    _, board, _ = open_imu(args.imu, clock, version=args.board, seed=args.seed)
     log.info("board %s on %s: gyro %s, accel %s, mag %s", board.info.version, args.imu,
              board.info.gyro, board.info.accel, board.info.mag)
     links = [open_link(spec, clock) for spec in specs]
