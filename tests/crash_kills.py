@@ -144,7 +144,8 @@ def one_round(state_dir: str, rng: random.Random, figures: Figures) -> None:
     figures.kills += 1
     figures.writes_sent += sent
     figures.writes_answered += answered
-    figures.stale_tmp_files = sum(1 for n in os.listdir(state_dir) if ".tmp-" in n)   # left by kills
+    if os.path.isdir(state_dir):            # a kill during start-up may come before it exists
+        figures.stale_tmp_files = sum(1 for n in os.listdir(state_dir) if ".tmp-" in n)   # left by kills
     try:
         # the file may hold the shortest decimal of a float32; the unit reads it back as float32
         held = {k: f32(v) for k, v in store.load().values.items() if k in registry}
