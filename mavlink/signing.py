@@ -52,7 +52,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
-from params.store import fsync_directory, write_atomically
+from params.store import fsync_directory, remove_stale_temporaries, write_atomically
 
 log = logging.getLogger(__name__)
 
@@ -140,6 +140,7 @@ class KeyStore:
     def load(self) -> KeyRecord | None:
         """The stored key, None if there is no file; KeyFileError if it exists but is unusable.
         A file readable by others is made owner-only, with a warning (the key may have leaked)."""
+        remove_stale_temporaries(self.path)
         try:
             fd = os.open(self.path, os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0))
         except FileNotFoundError:

@@ -50,7 +50,9 @@ class Persistence:
         self.saves = 0
         self.last_error: str | None = None
         self._loading = False
-        registry.subscribe_commit(self._on_commit)
+        # Saved before any other commit listener runs, so the PARAM_VALUE that confirms a write
+        # (mavlink.param_protocol) never announces a value a crash could still lose.
+        registry.subscribe_commit(self._on_commit, first=True)
 
     def load(self, notify: bool = False, keep: dict[str, float] | None = None) -> LoadReport:
         """Read the file into the registry: stored values set, every other value back to default.

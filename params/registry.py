@@ -94,8 +94,13 @@ class Registry:
     def subscribe(self, listener: Listener) -> None:
         self._listeners.append(listener)
 
-    def subscribe_commit(self, listener: CommitListener) -> None:
-        self._commit_listeners.append(listener)
+    def subscribe_commit(self, listener: CommitListener, first: bool = False) -> None:
+        """`first`: run before the listeners already there (storage: a value is on disk before
+        anyone announces it)."""
+        if first:
+            self._commit_listeners.insert(0, listener)
+        else:
+            self._commit_listeners.append(listener)
 
     def items(self) -> list[tuple[ParamSpec, float]]:
         return list(zip(self.specs, self._values))

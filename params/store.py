@@ -69,6 +69,7 @@ class ParamStore:
     # -- reading -------------------------------------------------------------------------------
     def load(self) -> Loaded:
         """The stored values. Raises StoreCorrupt (after moving the file aside) if unusable."""
+        remove_stale_temporaries(self.path)
         try:
             data = self.path.read_bytes()
         except FileNotFoundError:
@@ -100,11 +101,34 @@ class ParamStore:
         write_atomically(self.path, render(values), 0o644)
 
 
+def _temporary_prefix(path: Path) -> str:
+    return f".{path.name}.tmp-"
+
+
+def remove_stale_temporaries(path: Path) -> int:
+    """Delete temporary files a crash left beside `path` (`write_atomically` never reads them);
+    returns how many. Call it before the first write of a run (another process's is not ours)."""
+    removed = 0
+    try:
+        leftovers = [p for p in path.parent.iterdir() if p.name.startswith(_temporary_prefix(path))]
+    except OSError:
+        return 0
+    for p in leftovers:
+        try:
+            p.unlink()
+            removed += 1
+        except OSError:
+            pass
+    if removed:
+        log.info("%s: removed %d temporary file(s) left by an interrupted write", path.parent, removed)
+    return removed
+
+
 def write_atomically(path: Path, data: bytes, mode: int) -> None:
     """Replace `path` with `data` so that a crash at any moment leaves the old or the new file:
     a temporary file beside it (created with `mode`, never following a link), fsync, rename,
     fsync of the directory. Raises OSError, leaving the old file as it was."""
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    tmp = path.with_name(f"{_temporary_prefix(path)}{os.getpid()}")
     try:
         fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC | getattr(os, "O_NOFOLLOW", 0), mode)
         try:

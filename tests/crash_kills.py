@@ -8,8 +8,8 @@ writes — PARAM_SETs of calibration and setting parameters with values unique t
 MAV_CMD_PREFLIGHT_STORAGE p1=3 (reset every calibration result: one 29-value write, the path a
 calibration result takes) — and SIGKILL it after a random number of answers (0 = during start-up
 and load). Then the file must parse, and hold exactly the values after some prefix of the writes
-sent, no shorter than the last write it answered minus one (the PARAM_VALUE echo goes out just
-before the save). The next round starts from what survived.
+sent, no shorter than the last write it answered (the value is saved before the PARAM_VALUE
+echo goes out). The next round starts from what survived.
 """
 from __future__ import annotations
 
@@ -155,7 +155,7 @@ def one_round(state_dir: str, rng: random.Random, figures: Figures) -> None:
     matches = [k for k, s in enumerate(states) if s == held]
     if not matches:
         figures.failures.append(f"kill {figures.kills}: store holds a state no prefix of the writes gives")
-    elif max(matches) < answered - 1 or min(matches) > sent:
+    elif max(matches) < answered or min(matches) > sent:
         figures.failures.append(f"kill {figures.kills}: store at write {matches}, answered {answered}, sent {sent}")
 
 
