@@ -7,7 +7,7 @@ would flap the bit; `Health.add_check` can add it where the noise is known to be
 parts of the unit (calibration, for example "gyro not calibrated") make a bit unhealthy without
 touching this module:
 
-    service.health.add_check("gyro", lambda: session_state_ok)
+    service.health.add_check("gyro", lambda: None if calibrated else "not calibrated")
 
 The AHRS bit is healthy when the filter has converged and gyro and accelerometer are healthy.
 `update()` returns the transitions since the last call, so the service can announce them.
@@ -28,15 +28,16 @@ class Health:
         self.sampler = sampler
         rates = sampler.board.rates_hz
         self.stale_s = {n: max(STALE_MIN_S, STALE_PERIODS / max(rates.get(n, 1.0), 0.1)) for n in SENSORS}
-        self._checks: dict[str, list[Callable[[], bool]]] = {n: [] for n in BITS}
+        self._checks: dict[str, list[Callable[[], str | None]]] = {n: [] for n in BITS}
         self._t_start_s = t_start_s
         self.present: frozenset[str] = frozenset(BITS)
         self.enabled: frozenset[str] = frozenset(BITS)
         self.healthy: frozenset[str] = frozenset()
         self.reasons: dict[str, str] = {}
 
-    def add_check(self, bit: str, check: Callable[[], bool]) -> None:
-        """Register `check()`; while it returns False the `bit` ("gyro", "accel", "mag", "ahrs") is unhealthy."""
+    def add_check(self, bit: str, check: Callable[[], str | None]) -> None:
+        """Register `check()`: while it returns a reason (text for the STATUSTEXT) the `bit`
+        ("gyro", "accel", "mag", "ahrs") is unhealthy; None means healthy."""
         if bit not in self._checks:
             raise ValueError(f"unknown health bit {bit!r}; choose one of {', '.join(BITS)}")
         self._checks[bit].append(check)
@@ -55,8 +56,8 @@ class Health:
         reasons: dict[str, str] = {}
         for name in SENSORS:
             why = self._sensor_reason(name, now_s)
-            if why is None and not all(check() for check in self._checks[name]):
-                why = "check failed"
+            if why is None:
+                why = self._failed_check(name)
             if why is not None:
                 reasons[name] = why
         est = self.sampler.filter.estimate()
@@ -64,13 +65,21 @@ class Health:
             reasons["ahrs"] = "not converged"
         elif "gyro" in reasons or "accel" in reasons:
             reasons["ahrs"] = "needs gyro and accelerometer"
-        elif not all(check() for check in self._checks["ahrs"]):
-            reasons["ahrs"] = "check failed"
+        elif (why := self._failed_check("ahrs")) is not None:
+            reasons["ahrs"] = why
         healthy = frozenset(b for b in BITS if b not in reasons)
         changes = [(b, b in healthy, reasons.get(b, "")) for b in BITS
                    if (b in healthy) != (b in self.healthy)]
         self.healthy, self.reasons = healthy, reasons
         return changes
+
+    def _failed_check(self, bit: str) -> str | None:
+        """The reason of the first extra check of `bit` that fails, or None."""
+        for check in self._checks[bit]:
+            why = check()
+            if why is not None:
+                return why
+        return None
 
     @property
     def sensors_ok(self) -> bool:

@@ -158,11 +158,18 @@ def install(service) -> BackoffBoard:
     sampler.listeners.append(on_sample)
 
     def check(name: str):
-        def ok() -> bool:
+        def reason() -> str | None:
             now = clock.now_s()
             w = watches[name]
-            return not (board.flaky(name, now) or w.saturated_for(now) >= SATURATED_S or w.stuck_axes())
-        return ok
+            if board.flaky(name, now):
+                return "reads failing (backing off)"
+            if w.saturated_for(now) >= SATURATED_S:
+                return f"axis saturated for {w.saturated_for(now):.1f} s"
+            stuck = w.stuck_axes()
+            if stuck:
+                return "stuck axis " + ", ".join("XYZ"[i] for i in stuck)
+            return None
+        return reason
 
     for name in SENSORS:
         service.health.add_check(name, check(name))

@@ -68,15 +68,18 @@ def test_sensor_vanishes_and_returns_with_backoff_and_reconfiguration(sensor):
 def test_saturated_axis():
     rig = Rig(seed=3)
     f = rig.sim.faults("accel")
-    _episode(rig, "accel", lambda: setattr(f, "saturate_axis", 2), lambda: setattr(f, "saturate_axis", None))
+    _, during, after = _episode(rig, "accel", lambda: setattr(f, "saturate_axis", 2),
+                                lambda: setattr(f, "saturate_axis", None))
+    assert any(t.startswith("Accel unhealthy") and "saturated" in t for t in texts(during + after))
 
 
 @pytest.mark.parametrize("sensor", ["accel", "mag"])
 def test_stuck_axis(sensor):
     rig = Rig(seed=4)
     f = rig.sim.faults(sensor)
-    _episode(rig, sensor, lambda: setattr(f, "stuck_axis", 0), lambda: setattr(f, "stuck_axis", None),
-             during_s=4.0)
+    _, during, after = _episode(rig, sensor, lambda: setattr(f, "stuck_axis", 0),
+                                lambda: setattr(f, "stuck_axis", None), during_s=4.0)
+    assert any(t.startswith(f"{LABEL[sensor]} unhealthy") and "stuck axis X" in t for t in texts(during + after))
 
 
 def test_a_noise_free_board_at_rest_is_not_stuck():
