@@ -134,17 +134,26 @@ class UdpOutLink(Link):
         self.sock.close()
 
 
+def _bound_socket(spec: LinkSpec, kind: int) -> socket.socket:
+    """A non-blocking socket bound to the spec's address (listening, for TCP); LinkError if not."""
+    sock = socket.socket(socket.AF_INET, kind)
+    try:
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        sock.bind((spec.host, spec.port))
+        if kind == socket.SOCK_STREAM:
+            sock.listen(8)
+        sock.setblocking(False)
+    except OSError as err:
+        sock.close()
+        raise LinkError(f"cannot open {spec.text}: {err}") from err
+    return sock
+
+
 class UdpInLink(Link):
     def __init__(self, spec: LinkSpec, clock: Any):
         self.spec, self.clock = spec, clock
         self.peers: dict[Hashable, float] = {}
-        try:
-            self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-            self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-            self.sock.bind((spec.host, spec.port))
-            self.sock.setblocking(False)
-        except OSError as err:
-            raise LinkError(f"cannot open {spec.text}: {err}") from err
+        self.sock = _bound_socket(spec, socket.SOCK_DGRAM)
 
     @property
     def port(self) -> int:
@@ -192,14 +201,7 @@ class TcpInLink(Link):
         self.spec = spec
         self.conns: dict[int, socket.socket] = {}
         self._pending: dict[int, bytearray] = {}
-        try:
-            self.sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
-            self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-            self.sock.bind((spec.host, spec.port))
-            self.sock.listen(8)
-            self.sock.setblocking(False)
-        except OSError as err:
-            raise LinkError(f"cannot open {spec.text}: {err}") from err
+        self.sock = _bound_socket(spec, socket.SOCK_STREAM)
 
     @property
     def port(self) -> int:
