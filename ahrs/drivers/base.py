@@ -83,6 +83,40 @@ def read_status_xyz(bus: I2CBus, addr: int, status_reg: int, ready_mask: int, se
     return data[0], raw
 
 
+class StatusXyzSensor:
+    """A sensor read as one burst of STATUS then X, Y, Z (`read_status_xyz`), configured by a list of
+    one-byte register writes whose last one starts it, so reading that register back tells whether
+    the chip kept its configuration (a reset, a power loss).
+
+    Subclasses set STATUS_REG (and CLIP, READY_MASK where they differ), give `registers()` and
+    build their sample from `_read_raw()`.
+    """
+    STATUS_REG: int
+    READY_MASK = 0x08                                # ZYXDA, the same bit on every ST chip here
+    CLIP: tuple[int, int] = (-32768, 32767)
+
+    def __init__(self, bus: I2CBus, addr: int, clock, config, scale):
+        self.bus, self.addr, self.clock, self.config = bus, addr, clock, config
+        self._scale = scale
+        self._settle = Settle()
+        self.health = SensorHealth()
+
+    def registers(self) -> list[tuple[int, int]]:
+        raise NotImplementedError
+
+    def configure(self) -> None:
+        write_registers(self.bus, self.addr, self.registers())
+        self._settle.arm()
+
+    def is_configured(self) -> bool:
+        reg, value = self.registers()[-1]
+        return self.bus.read(self.addr, int(reg), 1)[0] == value
+
+    def _read_raw(self) -> tuple[int, tuple[int, int, int]] | None:
+        return read_status_xyz(self.bus, self.addr, self.STATUS_REG, self.READY_MASK, self._settle,
+                               self.health, self.CLIP)
+
+
 class Settle:
     """Counts down the samples to drop after a (re)configuration (reference §7)."""
 

@@ -17,7 +17,7 @@ from enum import IntEnum
 from ..bus import I2CBus
 from ..clock import Clock
 from ..types import MagSample
-from .base import SensorHealth, Settle, check_choice, read_status_xyz, write_registers
+from .base import StatusXyzSensor, check_choice
 
 
 class Reg(IntEnum):
@@ -81,22 +81,18 @@ class Lis3mdlConfig:
         return 1.0 / FULL_SCALE[self.range_gauss][1]
 
 
-class Lis3mdlMag:
+class Lis3mdlMag(StatusXyzSensor):
+    STATUS_REG = Reg.STATUS_REG
+    CLIP = CLIP
+
     def __init__(self, bus: I2CBus, addr: int, clock: Clock, config: Lis3mdlConfig = Lis3mdlConfig()):
-        self.bus, self.addr, self.clock, self.config = bus, addr, clock, config
-        self._scale = config.gauss_per_lsb
-        self._settle = Settle()
-        self.health = SensorHealth()
+        super().__init__(bus, addr, clock, config, config.gauss_per_lsb)
 
-    def configure(self) -> None:
-        write_registers(self.bus, self.addr, self.config.registers())
-        self._settle.arm()
-
-    def is_configured(self) -> bool:
-        return self.bus.read(self.addr, Reg.CTRL_REG3, 1)[0] == CTRL3_MD_CONTINUOUS
+    def registers(self) -> list[tuple[int, int]]:
+        return self.config.registers()               # last: CTRL_REG3 continuous (checked after a reset)
 
     def read(self) -> MagSample | None:
-        got = read_status_xyz(self.bus, self.addr, Reg.STATUS_REG, STATUS_ZYXDA, self._settle, self.health, CLIP)
+        got = self._read_raw()
         if got is None:
             return None
         _, raw = got

@@ -18,7 +18,7 @@ from enum import IntEnum
 from ..bus import I2CBus
 from ..clock import Clock
 from ..types import AccelSample, MagSample
-from .base import G_M_S2, SensorHealth, Settle, check_choice, read_status_xyz, write_registers
+from .base import G_M_S2, SensorHealth, Settle, StatusXyzSensor, check_choice, write_registers
 
 MAG_OVERFLOW = -4096
 
@@ -156,23 +156,19 @@ class MagConfig:
         return (1.0 / xy, 1.0 / xy, 1.0 / z)
 
 
-class Lsm303Accel:
+class Lsm303Accel(StatusXyzSensor):
+    STATUS_REG = AccelReg.STATUS_REG_A
+    READY_MASK = ACCEL_STATUS_ZYXDA
+    CLIP = ACCEL_CLIP
+
     def __init__(self, bus: I2CBus, addr: int, clock: Clock, config: AccelConfig = AccelConfig()):
-        self.bus, self.addr, self.clock, self.config = bus, addr, clock, config
-        self._scale = config.m_s2_per_lsb
-        self._settle = Settle()
-        self.health = SensorHealth()
+        super().__init__(bus, addr, clock, config, config.m_s2_per_lsb)
 
-    def configure(self) -> None:
-        write_registers(self.bus, self.addr, self.config.registers())
-        self._settle.arm()
-
-    def is_configured(self) -> bool:
-        return self.bus.read(self.addr, AccelReg.CTRL_REG1_A, 1)[0] == self.config.registers()[-1][1]
+    def registers(self) -> list[tuple[int, int]]:
+        return self.config.registers()               # last: CTRL_REG1_A (Pololu's order, §2.3)
 
     def read(self) -> AccelSample | None:
-        got = read_status_xyz(self.bus, self.addr, AccelReg.STATUS_REG_A, ACCEL_STATUS_ZYXDA, self._settle,
-                              self.health, ACCEL_CLIP)
+        got = self._read_raw()
         if got is None:
             return None
         status, raw = got

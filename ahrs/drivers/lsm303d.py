@@ -17,7 +17,7 @@ from enum import IntEnum
 from ..bus import I2CBus
 from ..clock import Clock
 from ..types import AccelSample, MagSample
-from .base import G_M_S2, SensorHealth, Settle, check_choice, read_status_xyz, write_registers
+from .base import G_M_S2, StatusXyzSensor, check_choice
 
 
 class Reg(IntEnum):
@@ -102,22 +102,18 @@ class Lsm303dConfig:
         return MAG_FULL_SCALE[self.mag_range_gauss][1] * 1e-3
 
 
-class Lsm303dAccel:
+class Lsm303dAccel(StatusXyzSensor):
+    STATUS_REG = Reg.STATUS_A
+    CLIP = CLIP
+
     def __init__(self, bus: I2CBus, addr: int, clock: Clock, config: Lsm303dConfig = Lsm303dConfig()):
-        self.bus, self.addr, self.clock, self.config = bus, addr, clock, config
-        self._scale = config.m_s2_per_lsb
-        self._settle = Settle()
-        self.health = SensorHealth()
+        super().__init__(bus, addr, clock, config, config.m_s2_per_lsb)
 
-    def configure(self) -> None:
-        write_registers(self.bus, self.addr, self.config.accel_registers())
-        self._settle.arm()
-
-    def is_configured(self) -> bool:
-        return self.bus.read(self.addr, Reg.CTRL1, 1)[0] == self.config.accel_registers()[-1][1]
+    def registers(self) -> list[tuple[int, int]]:
+        return self.config.accel_registers()         # last: CTRL1 (ODR, axes on)
 
     def read(self) -> AccelSample | None:
-        got = read_status_xyz(self.bus, self.addr, Reg.STATUS_A, STATUS_ZYXDA, self._settle, self.health, CLIP)
+        got = self._read_raw()
         if got is None:
             return None
         status, raw = got
@@ -126,22 +122,18 @@ class Lsm303dAccel:
                            overrun=bool(status & STATUS_ZYXOR))
 
 
-class Lsm303dMag:
+class Lsm303dMag(StatusXyzSensor):
+    STATUS_REG = Reg.STATUS_M
+    CLIP = CLIP
+
     def __init__(self, bus: I2CBus, addr: int, clock: Clock, config: Lsm303dConfig = Lsm303dConfig()):
-        self.bus, self.addr, self.clock, self.config = bus, addr, clock, config
-        self._scale = config.gauss_per_lsb
-        self._settle = Settle()
-        self.health = SensorHealth()
+        super().__init__(bus, addr, clock, config, config.gauss_per_lsb)
 
-    def configure(self) -> None:
-        write_registers(self.bus, self.addr, self.config.mag_registers())
-        self._settle.arm()
-
-    def is_configured(self) -> bool:
-        return self.bus.read(self.addr, Reg.CTRL7, 1)[0] == CTRL7_MD_CONTINUOUS
+    def registers(self) -> list[tuple[int, int]]:
+        return self.config.mag_registers()           # last: CTRL7 continuous
 
     def read(self) -> MagSample | None:
-        got = read_status_xyz(self.bus, self.addr, Reg.STATUS_M, STATUS_ZYXDA, self._settle, self.health, CLIP)
+        got = self._read_raw()
         if got is None:
             return None
         _, raw = got
