@@ -2,7 +2,7 @@
 
     python bench/bench_params.py [--runs 5]
 
-- UDP: unit `udpin:127.0.0.1:0`, the client (mavlink/param_client.py, behaving as MAVProxy does)
+- UDP: unit `udpin:127.0.0.1:0`, the client (mavlink/protocol/param_client.py, behaving as MAVProxy does)
   sends PARAM_REQUEST_LIST and waits until every index has arrived.
 - Serial 57600 baud: the unit's serial link on a pseudo-terminal. A pty does not limit the byte
   rate, so the figure is the unit's own pacing (30 % of 5760 B/s for PARAM_VALUE, reference
@@ -13,22 +13,23 @@ from __future__ import annotations
 
 import argparse
 import os
+from pathlib import Path
 import statistics
 import sys
 import threading
 import time
 import tty
-from pathlib import Path
-
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from ahrs.clock import MonotonicClock  # noqa: E402
 from ahrs.drivers.minimu9 import open_board  # noqa: E402
 from ahrs.sim.board import SimBoard  # noqa: E402
-from mavlink.links import Link, open_link, parse_link  # noqa: E402
-from mavlink.param_client import ParamClient  # noqa: E402
-from mavlink.unit import build_unit  # noqa: E402
+from mavlink.protocol.links import Link, open_link, parse_link  # noqa: E402
+from mavlink.protocol.param_client import ParamClient  # noqa: E402
+from mavlink.unit.compose import build_unit  # noqa: E402
 from params.registry import Registry  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
 
 
 class PtyEnd(Link):

@@ -23,15 +23,16 @@ import sys
 import threading
 import time
 
-sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
-
 from ahrs.clock import MonotonicClock  # noqa: E402
 from ahrs.drivers.minimu9 import open_board  # noqa: E402
 from ahrs.sim.board import SimBoard  # noqa: E402
-from mavlink.codec import Decoder  # noqa: E402
-from mavlink.links import open_link, parse_link  # noqa: E402
-from mavlink.unit import build_unit  # noqa: E402
+from mavlink.protocol.codec import Decoder  # noqa: E402
+from mavlink.protocol.links import open_link, parse_link  # noqa: E402
+from mavlink.unit.compose import build_unit  # noqa: E402
 from params.registry import Registry  # noqa: E402
+
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
+
 
 TICKS_S = os.sysconf("SC_CLK_TCK")
 

@@ -7,8 +7,8 @@ save-on-set (reference mavlink.md §5.5). Imports neither `ahrs` nor `mavlink`.
 """
 from __future__ import annotations
 
-import logging
 from dataclasses import dataclass, field
+import logging
 
 from .errors import ParamError
 from .registry import Registry
@@ -51,7 +51,7 @@ class Persistence:
         self.last_error: str | None = None
         self._loading = False
         # Saved before any other commit listener runs, so the PARAM_VALUE that confirms a write
-        # (mavlink.param_protocol) never announces a value a crash could still lose.
+        # (mavlink.protocol.param_protocol) never announces a value a crash could still lose.
         registry.subscribe_commit(self._on_commit, first=True)
 
     def load(self, notify: bool = False, keep: dict[str, float] | None = None) -> LoadReport:

@@ -179,11 +179,11 @@ TABLE: tuple[ParamSpec, ...] = (
                       "relative to the vehicle, about body X (set by the level calibration)"),
             ParamSpec("AHRS_TRIM_Y", F, 0.0, -10 * DEG, 10 * DEG, "rad", "level trim: the board's pitch "
                       "relative to the vehicle, about body Y (set by the level calibration)")),
-    # -- stream-request policy (mavlink.md §3.2 Recommend; issue 6, mavlink/stream_control.py) ---- 50
+    # -- stream-request policy (mavlink.md §3.2 Recommend; issue 6, mavlink/protocol/stream_control.py) ---- 50
     *_group("streams",
             ParamSpec("SR_STREAM_REQ", I, 1, 0, 1, "", "REQUEST_DATA_STREAM from ground stations: 1 "
                       "honour it on the link it came on, 0 ignore it (SET_MESSAGE_INTERVAL always works)")),
-    # -- calibration narration (mavlink.md §6.f; issue 8, mavlink/calibration/narration.py) ------- 51
+    # -- calibration narration (mavlink.md §6.f; issue 8, mavlink/unit/calibration/narration.py) ------- 51
     *_group("calibration",
             ParamSpec("CAL_NARRATE", I, 0, 0, 1, "", "1: narrate calibrations with PX4's [cal] STATUSTEXTs "
                       "(MAVSDK, QGC's PX4 page) and detect accelerometer poses without confirmation; "
@@ -191,6 +191,13 @@ TABLE: tuple[ParamSpec, ...] = (
 )
 
 BY_NAME: dict[str, ParamSpec] = {spec.name: spec for spec in TABLE}
+
+# Every calibration *result* (what MAV_CMD_PREFLIGHT_STORAGE p1 = 3 resets, mavlink.md §5.5); not the
+# settings that say how results are used (AHRS_GYRO_TH) or how a calibration talks (CAL_NARRATE).
+CALIBRATION_RESULTS: frozenset[str] = frozenset(
+    [f"{p}_{a}" for p in ("INS_GYROFFS", "CAL_GYR_TH", "INS_ACCOFFS", "INS_ACCSCAL", "COMPASS_OFS",
+                          "COMPASS_DIA", "COMPASS_ODI") for a in "XYZ"]
+    + [f"CAL_ACC_{rc}" for rc in ("XY", "XZ", "YX", "YZ", "ZX", "ZY")] + ["AHRS_TRIM_X", "AHRS_TRIM_Y"])
 
 
 def spec_for(name: str) -> ParamSpec | None:

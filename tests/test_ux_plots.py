@@ -29,7 +29,7 @@ def test_reproduce_writes_figures_2_to_6(tmp_path, capsys):
 
 
 def test_figures_show_what_the_paper_shows():
-    from mavlink import experiments
+    from mavlink.tools import experiments
     f2 = experiments.figure_2().summary
     assert abs(f2["drift_without_threshold_deg"]) > 2.5 and \
         abs(f2["drift_with_threshold_deg"]) < 0.5 * abs(f2["drift_without_threshold_deg"])
@@ -53,7 +53,7 @@ def test_calibration_report_from_the_simulator(tmp_path, capsys):
 
 def test_report_recovers_the_simulated_errors():
     from ahrs.sim.errors import ErrorModel
-    from mavlink.calreport import build_report, ellipse_outline, samples_from_sim
+    from mavlink.tools.calreport import build_report, ellipse_outline, samples_from_sim
     mag, acc = samples_from_sim(seed=4, tumble_s=40.0)
     report = build_report(mag, acc)
     truth = ErrorModel.typical(4).mag.hard_iron_gauss
@@ -82,7 +82,7 @@ def test_missing_matplotlib_says_how_to_install(tmp_path, caplog, monkeypatch):
 
 
 def test_the_service_never_imports_matplotlib():
-    code = ("import sys; from mavlink.cli import build_parser; build_parser(); import mavlink.unit, "
-            "mavlink.service, mavlink.tlog, mavlink.cli.serve; "
+    code = ("import sys; from mavlink.cli import build_parser; build_parser(); import mavlink.unit.compose, "
+            "mavlink.unit.service, mavlink.protocol.tlog, mavlink.cli.serve; "
             "assert 'matplotlib' not in sys.modules, 'matplotlib imported'")
     subprocess.run([sys.executable, "-c", code], check=True, timeout=60)

@@ -12,7 +12,7 @@ import logging
 import os
 import sys
 
-from .. import config
+from mavlink.cli import config
 
 # Sub-command modules, in the order `--help` lists them.
 COMMAND_MODULES = (

@@ -12,7 +12,7 @@ import os
 import sys
 import time
 
-from ..monitor_view import MonitorState, render
+from mavlink.tools.monitor_view import MonitorState, render
 
 NAME = "monitor"
 HELP = "show a running unit's attitude, rates, health and calibration state live in the terminal"

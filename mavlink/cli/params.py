@@ -10,8 +10,8 @@ from __future__ import annotations
 import argparse
 import fnmatch
 import logging
-import sys
 from pathlib import Path
+import sys
 
 from params import metadata
 from params.errors import ParamError
@@ -80,8 +80,8 @@ class _Offline:
 class _Remote:
     def __init__(self, conn: str):
         from ahrs.clock import MonotonicClock
-        from ..links import open_link, parse_link
-        from ..param_client import ParamClient
+        from mavlink.protocol.links import open_link, parse_link
+        from mavlink.protocol.param_client import ParamClient
         self.client = ParamClient(open_link(parse_link(conn), MonotonicClock()))
 
     def fetch(self) -> dict[str, float]:

@@ -16,8 +16,8 @@ from __future__ import annotations
 
 import argparse
 import os
-import tempfile
 from pathlib import Path
+import tempfile
 
 from ahrs.fusion.base import DEFAULT_FILTER, FILTER_NAMES, make_filter
 from ahrs.replay import replay
@@ -59,15 +59,16 @@ def _parse_settings(pairs: list[str]) -> dict[str, object]:
 
 
 def _is_tlog(path: str) -> bool:
-    from ..tlog import is_tlog
+    from mavlink.protocol.tlog import is_tlog
     return is_tlog(path)
 
 
 def _tlog_source(path: str):
     """The log's raw samples as replay CSV lines; progress on stderr for long logs at a terminal."""
     import sys
-    from ..progress import Progress
-    from ..tlog import csv_lines
+
+    from mavlink.cli.progress import Progress
+    from mavlink.protocol.tlog import csv_lines
     data = Path(path).read_bytes()
     bar = Progress(f"replay {Path(path).name}", sys.stderr)
     yield from csv_lines(data, path, bar.update)
@@ -80,7 +81,7 @@ def _parameter_values(args: argparse.Namespace, tlog: bool) -> dict[str, float]:
     log = logging.getLogger("minimu-ahrs.replay")
     values: dict[str, float] = {}
     if tlog and not args.no_log_params:
-        from ..tlog import recorded_params
+        from mavlink.protocol.tlog import recorded_params
         values.update(recorded_params(Path(args.input).read_bytes(), args.input))
         log.info("%s: replaying with the %d parameters it recorded", args.input, len(values))
     if args.params:
@@ -98,8 +99,8 @@ def _filter_and_models(args: argparse.Namespace, values: dict[str, float]):
     overrides = _parse_settings(args.set)
     if not values:
         return make_filter(args.filter or DEFAULT_FILTER, **overrides), None
+    from mavlink.unit import settings
     from params.registry import Registry
-    from .. import settings
     registry = Registry()
     known = {k: v for k, v in values.items() if k in registry}
     registry.set_many(known, notify=False)          # refuses (ParamError) an out-of-range value

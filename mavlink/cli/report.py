@@ -10,8 +10,8 @@ the fitted values. Needs the `plot` extra (matplotlib).
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
+import sys
 
 NAME = "report"
 HELP = "draw a calibration report (magnetometer ellipsoid, accelerometer poses) as PNG files"
@@ -28,9 +28,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..plots import require_matplotlib, save_accel_report, save_mag_report
+    from mavlink.tools.plots import require_matplotlib, save_accel_report, save_mag_report
     require_matplotlib()                      # fail before the work, with the install hint
-    from ..calreport import build_report, samples_from_sim, samples_from_tlog
+    from mavlink.tools.calreport import build_report, samples_from_sim, samples_from_tlog
     if args.sim:
         print("simulating a tumbling board and six still faces ...", file=sys.stderr, flush=True)
         mag, acc = samples_from_sim(args.seed)

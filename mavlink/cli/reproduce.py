@@ -7,8 +7,8 @@ a line of numbers on stdout. Needs the `plot` extra (matplotlib).
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
+import sys
 
 NAME = "reproduce"
 HELP = "re-run the paper's experiments (figures 2-6) on the simulator and write them as PNG files"
@@ -21,9 +21,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..plots import require_matplotlib, save_figure
+    from mavlink.tools.plots import require_matplotlib, save_figure
     require_matplotlib()                      # fail before the work, with the install hint
-    from ..experiments import FIGURES
+    from mavlink.tools.experiments import FIGURES
     out = Path(args.out)
     numbers = sorted(set(args.figure or FIGURES))
     for i, n in enumerate(numbers, 1):

@@ -8,11 +8,10 @@ import threading
 
 from ahrs.clock import MonotonicClock
 from ahrs.imu_source import SPEC_HELP, open_imu
+from mavlink.protocol.identity import Profile
+from mavlink.protocol.links import open_link, parse_link
+from mavlink.unit.compose import UnitOptions, build_unit
 from params.registry import Registry
-
-from ..identity import Profile
-from ..links import open_link, parse_link
-from ..unit import UnitOptions, build_unit
 
 NAME = "serve"
 HELP = "run the AHRS service and stream MAVLink to ground stations"
@@ -86,7 +85,7 @@ def run(args: argparse.Namespace) -> int:
         links[texts.index(conn)].secure = True
     service = build_unit(board, clock, links, registry, UnitOptions(state_dir=state_dir_option(args)))
     if getattr(args, "record", None):
-        from ..tlog import Recorder
+        from mavlink.protocol.tlog import Recorder
         Recorder(service, args.record)
         log.warning("recording to %s", args.record)
     stop = threading.Event()

@@ -10,16 +10,16 @@ reloads systemd and enables and starts it; `--dry-run` shows every step and chan
 from __future__ import annotations
 
 import argparse
+from dataclasses import dataclass
 import getpass
 import grp
 import logging
 import os
+from pathlib import Path
 import shlex
 import shutil
 import subprocess
 import sys
-from dataclasses import dataclass
-from pathlib import Path
 
 NAME = "service"
 HELP = "install, remove or print the systemd unit that runs `minimu-ahrs serve` at boot"
@@ -80,7 +80,7 @@ def default_exec_argv(extra: list[str]) -> tuple[str, ...]:
 
 def serve_state_args() -> list[str]:
     """`--state-dir /var/lib/minimu-ahrs` if this version of serve can keep its parameters there."""
-    from . import serve
+    from mavlink.cli import serve
     parser = argparse.ArgumentParser()
     serve.add_arguments(parser)
     has_state = any("--state-dir" in a.option_strings for a in parser._actions)

@@ -1,4 +1,4 @@
-"""`minimu-ahrs signing`: the MAVLink 2 signing key in the state directory (mavlink/signing.py).
+"""`minimu-ahrs signing`: the MAVLink 2 signing key in the state directory (mavlink/protocol/signing.py).
 
     minimu-ahrs signing keygen                   # a random 32-byte key; prints its fingerprint
     minimu-ahrs signing keygen --passphrase      # key = SHA-256(passphrase), read from stdin or
@@ -18,7 +18,7 @@ import argparse
 import getpass
 import sys
 
-from .. import signing as sg
+from mavlink.protocol import signing as sg
 
 NAME = "signing"
 HELP = "MAVLink 2 signing key: keygen, show-fingerprint, remove"

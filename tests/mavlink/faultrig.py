@@ -2,14 +2,15 @@
 run it for simulated seconds (every tick it asks for), then read what it sent."""
 from __future__ import annotations
 
+from pymavlink.dialects.v20 import ardupilotmega as M
+
 from ahrs.clock import FakeClock
 from ahrs.drivers.minimu9 import open_board
 from ahrs.sim.board import SimBoard
 from ahrs.sim.errors import ErrorModel
-from mavlink import sensor_faults
-from mavlink.unit import UnitOptions, build_unit
+from mavlink.unit import sensor_faults
+from mavlink.unit.compose import UnitOptions, build_unit
 from params.registry import Registry
-from pymavlink.dialects.v20 import ardupilotmega as M
 from tests.mavlink.fuzzgen import MemLink
 
 

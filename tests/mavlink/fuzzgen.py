@@ -162,7 +162,7 @@ class MemLink:
     secure = False
 
     def __init__(self, name: str = "mem"):
-        from mavlink.links import LinkSpec
+        from mavlink.protocol.links import LinkSpec
         self.spec = LinkSpec("udpin", name, 0)
         self.out: list[bytes] = []
 
@@ -200,8 +200,8 @@ class Target:
         from ahrs.clock import FakeClock
         from ahrs.drivers.minimu9 import open_board
         from ahrs.sim.board import SimBoard
-        from mavlink.codec import Decoder
-        from mavlink.unit import UnitOptions, build_unit
+        from mavlink.protocol.codec import Decoder
+        from mavlink.unit.compose import UnitOptions, build_unit
         from params.registry import Registry
 
         self.clock = FakeClock(1000.0)
@@ -212,7 +212,7 @@ class Target:
         self.signing_key = signing_key
         self._probe_ts = 0
         if signing_key is not None:
-            from mavlink import signing as sg
+            from mavlink.protocol import signing as sg
             s = sg.Signing(None)
             s.set_key(signing_key)
             sg.install(self.service, s)

@@ -2,20 +2,22 @@
 with real pymavlink. Nothing here sleeps: waits are recv_match timeouts on real traffic."""
 from __future__ import annotations
 
+from contextlib import contextmanager
 import os
 import threading
-from contextlib import contextmanager
 
-os.environ.setdefault("MAVLINK20", "1")
 from pymavlink import mavutil  # noqa: E402
 
 from ahrs.clock import MonotonicClock  # noqa: E402
 from ahrs.drivers.minimu9 import open_board  # noqa: E402
 from ahrs.sim.board import SimBoard  # noqa: E402
-from mavlink.links import open_link, parse_link  # noqa: E402
-from mavlink.service import Service  # noqa: E402
-from mavlink.unit import UnitOptions, build_unit  # noqa: E402
+from mavlink.protocol.links import open_link, parse_link  # noqa: E402
+from mavlink.unit.compose import UnitOptions, build_unit  # noqa: E402
+from mavlink.unit.service import Service  # noqa: E402
 from params.registry import Registry  # noqa: E402
+
+os.environ.setdefault("MAVLINK20", "1")
+
 
 
 class RunningUnit:

@@ -1,6 +1,6 @@
 """An independent MAVLink 2 signer/verifier for tests, written from the devguide
 (guide/message_signing.md, guide/serialization.md), so signing tests do not trust pymavlink (or
-mavlink/signing.py) on both ends. pymavlink is used only to lay out a message's payload bytes and
+mavlink/protocol/signing.py) on both ends. pymavlink is used only to lay out a message's payload bytes and
 for the dialect's CRC_EXTRA table; header, CRC, signed flag and signature are computed here.
 """
 from __future__ import annotations

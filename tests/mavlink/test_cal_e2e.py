@@ -2,7 +2,7 @@
 ground station, and the simulated operator following the unit's prompts. Afterwards the stored
 parameters match the simulator's injected errors and the attitude/heading error against truth drops.
 
-Wire sequences: mavlink/calibration/*.py docstrings (reference/mavlink.md §6). Nothing sleeps: every
+Wire sequences: mavlink/unit/calibration/*.py docstrings (reference/mavlink.md §6). Nothing sleeps: every
 wait is a recv on real traffic with a deadline.
 """
 from __future__ import annotations
@@ -18,8 +18,8 @@ from ahrs import frames, quat
 from ahrs.sim.errors import ErrorModel
 from ahrs.sim.motion import Still
 from ahrs.sim.operator import ACCELCAL_POSES
-from mavlink.calibration import CalSettings
-from mavlink.unit import UnitOptions
+from mavlink.unit.calibration import CalSettings
+from mavlink.unit.compose import UnitOptions
 
 from .harness import collect, gcs_listening, gcs_port, mavutil, running_unit
 
@@ -160,7 +160,7 @@ def accel_errors(registry, errors) -> dict[str, float]:
     """Largest deviations of the stored accel calibration from the injected truth."""
     e = errors.accel
     truth_m = np.asarray(e.misalignment) @ np.diag(e.scale)          # measured = T·f + bias
-    from mavlink.settings import accel_model
+    from mavlink.unit.settings import accel_model
     model = accel_model(registry.values())
     m, b = np.asarray(model.matrix), np.asarray(model.offset_m_s2)
     # calibrated(measured(f)) should be f for every f: M·T = I and M·bias + b = 0
@@ -201,7 +201,7 @@ def mag_bench():
 
 
 def mag_errors_mgauss(registry, errors) -> dict[str, float]:
-    from mavlink.settings import mag_model
+    from mavlink.unit.settings import mag_model
     e = errors.mag
     ofs_truth = -1e3 * np.asarray(e.hard_iron_gauss)           # ArduPilot COMPASS_OFS = −hard iron
     ofs = np.array([registry.get(f"COMPASS_OFS_{a}") for a in "XYZ"])

@@ -12,8 +12,8 @@ import pytest
 from ahrs.sim.errors import ErrorModel, MagErrors
 from ahrs.sim.motion import Still
 from ahrs.sim.operator import pose_quaternion
-from mavlink.calibration import CalSettings
-from mavlink.unit import UnitOptions
+from mavlink.unit.calibration import CalSettings
+from mavlink.unit.compose import UnitOptions
 from params.registry import Registry
 
 from .harness import collect, gcs_listening, gcs_port, running_unit

@@ -6,8 +6,7 @@ import logging
 
 import pytest
 
-from mavlink import config
-from mavlink.cli import build_parser, main
+from mavlink.cli import build_parser, config, main
 
 
 def tiny_parser() -> argparse.ArgumentParser:

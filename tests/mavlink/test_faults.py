@@ -4,9 +4,9 @@ unhealthy in SYS_STATUS, says so once in STATUSTEXT, re-initialises the sensor w
 it returns, and recovers without a restart. All on a FakeClock: seconds of simulated time each."""
 from __future__ import annotations
 
+from pymavlink.dialects.v20 import ardupilotmega as M
 import pytest
 
-from pymavlink.dialects.v20 import ardupilotmega as M
 from tests.mavlink.faultrig import Rig, of_type, texts
 
 BIT = {"gyro": M.MAV_SYS_STATUS_SENSOR_3D_GYRO, "accel": M.MAV_SYS_STATUS_SENSOR_3D_ACCEL,
@@ -114,7 +114,7 @@ def test_a_long_absence_costs_nothing_that_grows():
     error does not accumulate a traceback (it once grew by a frame per poll)."""
     import traceback
 
-    from mavlink import sensor_faults
+    from mavlink.unit import sensor_faults
     rig = Rig(seed=7)
     rig.run(1.0)
     rig.sim.faults("mag").present = False

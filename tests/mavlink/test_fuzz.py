@@ -7,15 +7,14 @@ import os
 import socket
 import time
 
+from pymavlink.dialects.v20 import ardupilotmega as M
 import pytest
 
-from mavlink.codec import Decoder
+from mavlink.protocol.codec import Decoder
 from params.store import ParamStore
 from tests.mavlink import fuzzgen
 from tests.mavlink.harness import running_unit
 from tests.mavlink.signer import unsigned_frame
-
-from pymavlink.dialects.v20 import ardupilotmega as M
 
 
 def _check(result: dict, target: fuzzgen.Target) -> None:
@@ -86,7 +85,8 @@ def _read_param0(conn, timeout_s=5.0):
 def test_real_links_udp_tcp_serial_survive(tmp_path):
     """The same bytes through real sockets and a pty: every link kind keeps working."""
     from pymavlink import mavutil
-    from mavlink.unit import UnitOptions
+
+    from mavlink.unit.compose import UnitOptions
     master, slave = os.openpty()
     dev = os.ttyname(slave)
     inputs = list(_harmless(11, 900))

@@ -8,11 +8,11 @@ import select
 import socket
 import time
 
+from pymavlink.dialects.v20 import ardupilotmega as pymav
 import pytest
 
 from ahrs.sim.motion import Still
-from mavlink.codec import M
-from pymavlink.dialects.v20 import ardupilotmega as pymav
+from mavlink.protocol.codec import M
 
 from .harness import collect, gcs_listening, gcs_port, gcs_to, rate_hz, running_unit, send_command, wait_ack
 

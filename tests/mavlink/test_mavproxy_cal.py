@@ -25,12 +25,13 @@ from ahrs.calibration.faces import POSE_WORDS
 from ahrs.sim.errors import ErrorModel
 from ahrs.sim.motion import Still
 from ahrs.sim.operator import ACCELCAL_POSES
-from mavlink.unit import UnitOptions
+from mavlink.unit.compose import UnitOptions
 from params.registry import Registry
 
 from .harness import collect, gcs_listening, gcs_port, running_unit
-from .test_cal_e2e import (FAST, FAST_HEADING, POSE_NAMES, SEED, TILTED, Bench, accel_errors, mag_errors_mgauss,
-                           sensor_q)
+from .test_cal_e2e import (
+    FAST, FAST_HEADING, POSE_NAMES, SEED, TILTED, Bench, accel_errors, mag_errors_mgauss, sensor_q
+)
 
 pytestmark = pytest.mark.skipif(shutil.which("mavproxy.py") is None, reason="MAVProxy is not installed")
 POSE_OF_WORDS = {words: int(pose) for pose, words in POSE_WORDS.items()}

@@ -17,7 +17,7 @@ import time
 
 import pytest
 
-from mavlink.unit import UnitOptions
+from mavlink.unit.compose import UnitOptions
 from params.table import TABLE
 
 from .harness import running_unit

@@ -9,8 +9,8 @@ from ahrs import frames, quat
 from ahrs.sim.errors import ErrorModel
 from ahrs.sim.motion import Still
 from mavlink.cli import main
-from mavlink.codec import M
-from mavlink.monitor_view import MonitorState, render
+from mavlink.protocol.codec import M
+from mavlink.tools.monitor_view import MonitorState, render
 
 from .harness import running_unit
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 import json
 
 from mavlink.cli import main
-from mavlink.unit import UnitOptions
+from mavlink.unit.compose import UnitOptions
 from params.parm import parse_parm
 from params.table import TABLE
 

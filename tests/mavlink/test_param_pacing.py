@@ -3,9 +3,9 @@ a FakeClock through the protocol's periodic hook: no sockets, no waiting."""
 from __future__ import annotations
 
 from ahrs.clock import FakeClock
-from mavlink import param_protocol
-from mavlink.codec import Decoder, Encoder
-from mavlink.service import Inbound
+from mavlink.protocol import param_protocol
+from mavlink.protocol.codec import Decoder, Encoder
+from mavlink.unit.service import Inbound
 from params.registry import Registry
 
 

@@ -9,7 +9,7 @@ import time
 
 import pytest
 
-from mavlink.unit import UnitOptions
+from mavlink.unit.compose import UnitOptions
 from params.table import TABLE, f32
 
 from .harness import NAN, gcs_to, mavutil, running_unit, send_command, wait_ack

@@ -1,4 +1,4 @@
-"""Parameters ⇄ calibration models and filter settings (mavlink/settings.py), and apply_calibration."""
+"""Parameters ⇄ calibration models and filter settings (mavlink/unit/settings.py), and apply_calibration (mavlink/unit/live.py)."""
 from __future__ import annotations
 
 import dataclasses
@@ -13,8 +13,8 @@ from ahrs.drivers.minimu9 import open_board
 from ahrs.fusion.paper import PaperSettings
 from ahrs.fusion.quaternion import QuaternionSettings
 from ahrs.sim.board import SimBoard
-from mavlink import settings
-from mavlink.unit import UnitOptions, build_unit
+from mavlink.unit import live, settings
+from mavlink.unit.compose import UnitOptions, build_unit
 from params.errors import ParamError
 from params.registry import Registry
 from params.table import f32
@@ -109,15 +109,15 @@ def test_apply_calibration_validates_holds_broadcasts_saves_and_applies(tmp_path
     gcs = gcs_listening()
     clock = FakeClock(10.0)
     sim = SimBoard(clock)
-    from mavlink.links import open_link, parse_link
+    from mavlink.protocol.links import open_link, parse_link
     link = open_link(parse_link(f"udpout:127.0.0.1:{gcs_port(gcs)}"), clock)
     service = build_unit(open_board(sim.bus, clock), clock, [link], Registry(),
                          UnitOptions(state_dir=str(tmp_path)))
     try:
         with pytest.raises(ParamError):
-            settings.apply_calibration(service, {"INS_GYROFFS_X": 0.01, "INS_GYROFFS_Y": math.nan})
+            live.apply_calibration(service, {"INS_GYROFFS_X": 0.01, "INS_GYROFFS_Y": math.nan})
         assert service.registry.get("INS_GYROFFS_X") == 0.0 and not (tmp_path / "params.json").exists()
-        held = settings.apply_calibration(service, settings.mag_values(
+        held = live.apply_calibration(service, settings.mag_values(
             MagModel((0.1, 0.0, 0.0), ((1.1, 0, 0), (0, 1.0, 0), (0, 0, 0.9)))))
         assert held["COMPASS_OFS_X"] == -100.0
         assert service.sampler.models.mag.offset_gauss == pytest.approx((0.1, 0.0, 0.0))

@@ -11,9 +11,9 @@ from ahrs.clock import FakeClock
 from ahrs.drivers.minimu9 import open_board
 from ahrs.sim.board import SimBoard
 from ahrs.sim.errors import ErrorModel, GyroErrors, MagErrors
-from mavlink import tlog
 from mavlink.cli import main
-from mavlink.unit import build_unit
+from mavlink.protocol import tlog
+from mavlink.unit.compose import build_unit
 from params.registry import Registry
 
 from .test_tlog import MOTION, angle_deg, messages

@@ -10,7 +10,7 @@ from ahrs import frames, quat
 from ahrs.errors import BusError
 from ahrs.sim.errors import ErrorModel
 from ahrs.sim.motion import Still
-from mavlink.codec import M
+from mavlink.protocol.codec import M
 from params.registry import Registry
 
 from .harness import NAN, collect, gcs_listening, gcs_port, rate_hz, running_unit, send_command, wait_ack

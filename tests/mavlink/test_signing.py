@@ -3,21 +3,21 @@ SETUP_SIGNING on secure links only. Frames are signed and checked with tests/mav
 written from the devguide, so pymavlink is not trusted on both ends."""
 from __future__ import annotations
 
+from contextlib import contextmanager
 import logging
 import os
 import stat
 import threading
-from contextlib import contextmanager
 
 import pytest
 
 from ahrs.clock import MonotonicClock
 from ahrs.drivers.minimu9 import open_board
 from ahrs.sim.board import SimBoard
-from mavlink import signing as sg
-from mavlink.codec import M
-from mavlink.links import open_link, parse_link
-from mavlink.unit import UnitOptions, build_unit
+from mavlink.protocol import signing as sg
+from mavlink.protocol.codec import M
+from mavlink.protocol.links import open_link, parse_link
+from mavlink.unit.compose import UnitOptions, build_unit
 from params.registry import Registry
 from tests.mavlink import signer
 from tests.mavlink.rawpeer import RawPeer

@@ -6,8 +6,8 @@ import io
 import os
 import stat
 
-from mavlink import signing as sg
 from mavlink.cli import signing as cli
+from mavlink.protocol import signing as sg
 
 
 def _run(tmp_path, *argv, stdin=""):

@@ -12,11 +12,11 @@ from ahrs.drivers.minimu9 import open_board
 from ahrs.sim.board import SimBoard
 from ahrs.sim.errors import ErrorModel
 from ahrs.sim.motion import Still
-from mavlink import budget, statustext, telemetry
-from mavlink.codec import M, Decoder, Encoder, ProtocolVersionMessage
-from mavlink.links import Link, LinkSpec
-from mavlink.streams import Streams
-from mavlink.unit import build_unit
+from mavlink.protocol import budget, statustext, telemetry
+from mavlink.protocol.codec import Decoder, Encoder, M, ProtocolVersionMessage
+from mavlink.protocol.links import Link, LinkSpec
+from mavlink.protocol.streams import Streams
+from mavlink.unit.compose import build_unit
 from params.registry import Registry
 
 

@@ -17,9 +17,9 @@ from ahrs.replay import replay
 from ahrs.sim.board import SimBoard
 from ahrs.sim.motion import Rest, Script, Turn
 from ahrs.types import AccelSample, GyroSample, MagSample
-from mavlink import tlog
 from mavlink.cli import main
-from mavlink.unit import build_unit
+from mavlink.protocol import tlog
+from mavlink.unit.compose import build_unit
 from params.registry import Registry
 
 RUN_S = 12.0

@@ -1,0 +1,391 @@
+"""Links: move bytes between the service and its peers. No MAVLink knowledge here.
+
+Spelled the way pymavlink/MAVProxy users spell them (reference/mavlink.md §8.1):
+  udpout:HOST:PORT   send to a fixed ground station (QGC/MP listen on 14550)
+  udpin:HOST:PORT    bind and answer whoever sends to us (clients that come and go)
+  tcpin:HOST:PORT    a TCP server; every connection is a peer
+  /dev/ttyX[,BAUD]   a serial port through pyserial (default 57600 baud)
+Every link is non-blocking; a slow or absent peer never stalls the service loop.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+import logging
+import os
+import socket
+import time
+from typing import Any, Hashable
+
+log = logging.getLogger(__name__)
+
+DEFAULT_BAUD = 57600
+UDP_PEER_TIMEOUT_S = 30.0         # an udpin peer we have not heard from for this long is dropped
+TCP_MAX_BUFFER_BYTES = 256 * 1024  # a TCP peer that stops reading is dropped past this
+# Datagrams taken per receive() call: under a flood the loop still ticks on time (the rest waits
+# in, or is dropped by, the kernel's buffer), so streams keep their rates (issue 9 "Load").
+MAX_DATAGRAMS_PER_RECEIVE = 64
+SERIAL_REOPEN_FIRST_S = 0.5      # a lost serial port is tried again after this, doubling ...
+SERIAL_REOPEN_MAX_S = 5.0        # ... up to this
+SERIAL_MAX_PENDING_BYTES = 1024    # a serial peer that stops reading: new frames dropped past this
+
+
+class LinkError(Exception):
+    """A link could not be opened (the message names it and says why)."""
+
+
+@dataclass(frozen=True)
+class LinkSpec:
+    kind: str                      # "udpout", "udpin", "tcpin", "serial"
+    host: str = ""
+    port: int = 0
+    device: str = ""
+    baud: int = DEFAULT_BAUD
+
+    @property
+    def text(self) -> str:
+        if self.kind == "serial":
+            return f"{self.device},{self.baud}"
+        return f"{self.kind}:{self.host}:{self.port}"
+
+
+def parse_link(text: str) -> LinkSpec:
+    """Parse a link spelling; raises ValueError with the accepted forms."""
+    forms = "udpout:HOST:PORT, udpin:HOST:PORT, tcpin:HOST:PORT or DEVICE[,BAUD]"
+    kind, sep, rest = text.partition(":")
+    if sep and kind in ("udpout", "udpin", "udp", "tcpin"):
+        host, sep2, port = rest.rpartition(":")
+        if not sep2 or not port.isdigit() or not 0 <= int(port) <= 65535:
+            raise ValueError(f"bad link {text!r}: expected {forms}")
+        kind = "udpin" if kind == "udp" else kind        # pymavlink: plain udp: listens
+        return LinkSpec(kind, host or "0.0.0.0", int(port))
+    if text.startswith("/") or text.upper().startswith("COM"):
+        device, _, baud = text.partition(",")
+        if baud and not baud.isdigit():
+            raise ValueError(f"bad baud rate in {text!r}")
+        return LinkSpec("serial", device=device, baud=int(baud) if baud else DEFAULT_BAUD)
+    raise ValueError(f"bad link {text!r}: expected {forms}")
+
+
+class Link:
+    """Base: `fileno()` for the selector, `receive()` -> [(peer, bytes)], `send(data, peer=None)`."""
+
+    spec: LinkSpec
+    bytes_per_s: float | None = None      # a byte budget, for serial links
+    secure: bool = False                  # physically trusted (USB, loopback): signing.py accepts
+                                          # unsigned traffic and SETUP_SIGNING only here
+
+    def fileno(self) -> int:
+        raise NotImplementedError
+
+    def receive(self) -> list[tuple[Hashable, bytes]]:
+        raise NotImplementedError
+
+    def send(self, data: bytes, peer: Hashable | None = None) -> None:
+        raise NotImplementedError
+
+    def extra_filenos(self) -> list[int]:
+        return []
+
+    def close(self) -> None:
+        pass
+
+    def __str__(self) -> str:
+        return self.spec.text
+
+
+class UdpOutLink(Link):
+    def __init__(self, spec: LinkSpec):
+        self.spec = spec
+        try:
+            self._addr = socket.getaddrinfo(spec.host, spec.port, socket.AF_INET, socket.SOCK_DGRAM)[0][4]
+            self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+            self.sock.setblocking(False)
+            self.sock.connect(self._addr)
+        except OSError as err:
+            raise LinkError(f"cannot open {spec.text}: {err}") from err
+
+    def fileno(self) -> int:
+        return self.sock.fileno()
+
+    def receive(self) -> list[tuple[Hashable, bytes]]:
+        out = []
+        while len(out) < MAX_DATAGRAMS_PER_RECEIVE:
+            try:
+                data = self.sock.recv(65535)
+            except (BlockingIOError, InterruptedError):
+                break
+            except ConnectionRefusedError:       # nobody listening yet: normal for udpout
+                continue
+            except OSError as err:
+                log.debug("%s: receive failed: %s", self, err)
+                break
+            out.append((self._addr, data))
+        return out
+
+    def send(self, data: bytes, peer: Hashable | None = None) -> None:
+        try:
+            self.sock.send(data)
+        except (BlockingIOError, ConnectionRefusedError, InterruptedError):
+            pass                                  # GCS not there or not keeping up: drop
+        except OSError as err:
+            log.debug("%s: send failed: %s", self, err)
+
+    def close(self) -> None:
+        self.sock.close()
+
+
+def _bound_socket(spec: LinkSpec, kind: int) -> socket.socket:
+    """A non-blocking socket bound to the spec's address (listening, for TCP); LinkError if not."""
+    sock = socket.socket(socket.AF_INET, kind)
+    try:
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        sock.bind((spec.host, spec.port))
+        if kind == socket.SOCK_STREAM:
+            sock.listen(8)
+        sock.setblocking(False)
+    except OSError as err:
+        sock.close()
+        raise LinkError(f"cannot open {spec.text}: {err}") from err
+    return sock
+
+
+class UdpInLink(Link):
+    def __init__(self, spec: LinkSpec, clock: Any):
+        self.spec, self.clock = spec, clock
+        self.peers: dict[Hashable, float] = {}
+        self.sock = _bound_socket(spec, socket.SOCK_DGRAM)
+
+    @property
+    def port(self) -> int:
+        return self.sock.getsockname()[1]
+
+    def fileno(self) -> int:
+        return self.sock.fileno()
+
+    def receive(self) -> list[tuple[Hashable, bytes]]:
+        out = []
+        now = self.clock.now_s()
+        while len(out) < MAX_DATAGRAMS_PER_RECEIVE:
+            try:
+                data, addr = self.sock.recvfrom(65535)
+            except (BlockingIOError, InterruptedError):
+                break
+            except OSError as err:
+                log.debug("%s: receive failed: %s", self, err)
+                break
+            if addr not in self.peers:
+                log.info("%s: new peer %s:%d", self, *addr)
+            self.peers[addr] = now
+            out.append((addr, data))
+        for addr, seen in list(self.peers.items()):
+            if now - seen > UDP_PEER_TIMEOUT_S:
+                log.info("%s: peer %s:%d went quiet, dropped", self, *addr)
+                del self.peers[addr]
+        return out
+
+    def send(self, data: bytes, peer: Hashable | None = None) -> None:
+        for addr in ([peer] if peer is not None else list(self.peers)):
+            try:
+                self.sock.sendto(data, addr)
+            except (BlockingIOError, InterruptedError, ConnectionRefusedError):
+                pass
+            except OSError as err:
+                log.debug("%s: send to %s failed: %s", self, addr, err)
+
+    def close(self) -> None:
+        self.sock.close()
+
+
+class TcpInLink(Link):
+    def __init__(self, spec: LinkSpec):
+        self.spec = spec
+        self.conns: dict[int, socket.socket] = {}
+        self._pending: dict[int, bytearray] = {}
+        self.sock = _bound_socket(spec, socket.SOCK_STREAM)
+
+    @property
+    def port(self) -> int:
+        return self.sock.getsockname()[1]
+
+    def fileno(self) -> int:
+        return self.sock.fileno()
+
+    def extra_filenos(self) -> list[int]:
+        return list(self.conns)
+
+    def _drop(self, fd: int) -> None:
+        conn = self.conns.pop(fd, None)
+        self._pending.pop(fd, None)
+        if conn is not None:
+            conn.close()
+
+    def receive(self) -> list[tuple[Hashable, bytes]]:
+        while True:
+            try:
+                conn, addr = self.sock.accept()
+            except (BlockingIOError, InterruptedError):
+                break
+            except OSError:
+                break
+            conn.setblocking(False)
+            conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+            self.conns[conn.fileno()] = conn
+            self._pending[conn.fileno()] = bytearray()
+            log.info("%s: client %s:%d connected", self, *addr)
+        out = []
+        for fd, conn in list(self.conns.items()):
+            try:
+                data = conn.recv(65535)
+            except (BlockingIOError, InterruptedError):
+                continue
+            except OSError:
+                data = b""
+            if not data:
+                self._drop(fd)
+                continue
+            out.append((fd, data))
+        return out
+
+    def send(self, data: bytes, peer: Hashable | None = None) -> None:
+        for fd in ([peer] if peer is not None else list(self.conns)):
+            conn = self.conns.get(fd)  # type: ignore[arg-type]
+            if conn is None:
+                continue
+            buf = self._pending[fd]  # type: ignore[index]
+            buf += data
+            try:
+                sent = conn.send(buf)
+                del buf[:sent]
+            except (BlockingIOError, InterruptedError):
+                pass
+            except OSError:
+                self._drop(fd)  # type: ignore[arg-type]
+                continue
+            if len(buf) > TCP_MAX_BUFFER_BYTES:
+                log.warning("%s: a client stopped reading; dropped", self)
+                self._drop(fd)  # type: ignore[arg-type]
+
+    def close(self) -> None:
+        for fd in list(self.conns):
+            self._drop(fd)
+        self.sock.close()
+
+
+class SerialLink(Link):
+    PEER = "serial"
+
+    def __init__(self, spec: LinkSpec):
+        import serial  # pyserial
+        self.spec = spec
+        self.bytes_per_s = spec.baud / 10.0          # 8N1: ten bit times per byte
+        self._serial = serial
+        self._pending = bytearray()
+        self.dropped_bytes = 0
+        self.port = None
+        self.reopened = 0
+        self._retry_s = 0.0
+        self._delay_s = SERIAL_REOPEN_FIRST_S
+        # While the port is gone the selector watches this pipe instead (nobody writes to it).
+        self._idle_r, self._idle_w = os.pipe()
+        try:
+            self._open()
+        except (serial.SerialException, OSError, ValueError) as err:
+            self._close_idle()
+            raise LinkError(f"cannot open serial port {spec.device}: {err}") from err
+
+    def _open(self) -> None:
+        self.port = self._serial.Serial(self.spec.device, self.spec.baud, timeout=0, write_timeout=0)
+
+    def _lost(self, err: Exception) -> None:
+        """The device went away (USB unplugged, pty closed): close it and try again with back-off."""
+        log.warning("%s: lost (%s); reopening it when it is back", self, err)
+        try:
+            self.port.close()
+        except Exception:  # noqa: BLE001 - closing a dead port may fail any way
+            pass
+        self.port = None
+        self._pending.clear()
+        self._delay_s = SERIAL_REOPEN_FIRST_S
+        self._retry_s = time.monotonic() + self._delay_s
+
+    def _reopen_due(self) -> bool:
+        """True if the port is open (reopening it if it is gone and a retry is due)."""
+        if self.port is not None:
+            return True
+        now = time.monotonic()
+        if now < self._retry_s:
+            return False
+        try:
+            self._open()
+        except (self._serial.SerialException, OSError, ValueError):
+            self._delay_s = min(SERIAL_REOPEN_MAX_S, self._delay_s * 2)
+            self._retry_s = now + self._delay_s
+            return False
+        self.reopened += 1
+        log.warning("%s: reopened", self)
+        return True
+
+    def fileno(self) -> int:
+        return self.port.fileno() if self.port is not None else self._idle_r
+
+    def receive(self) -> list[tuple[Hashable, bytes]]:
+        if not self._reopen_due():
+            return []
+        try:
+            data = self.port.read(65535)
+        except (self._serial.SerialException, OSError) as err:
+            self._lost(err)              # a readable port that returns nothing or EIO is gone
+            return []
+        return [(self.PEER, data)] if data else []
+
+    def send(self, data: bytes, peer: Hashable | None = None) -> None:
+        if not self._reopen_due():       # sends come every second at least: they drive reopening
+            return
+        # Not port.write(): with write_timeout=0 pyserial retries EAGAIN in a busy loop when the
+        # output queue is full (a peer that stops reading would stall the service). We write to
+        # the non-blocking fd ourselves; a partly written frame is finished first next time,
+        # and whole new frames are dropped while SERIAL_MAX_PENDING_BYTES are waiting.
+        if self._pending:
+            self._flush()
+        if self._pending:
+            if len(self._pending) + len(data) > SERIAL_MAX_PENDING_BYTES:
+                self.dropped_bytes += len(data)
+                return
+            self._pending += data
+            return
+        self._pending += data
+        self._flush()
+
+    def _flush(self) -> None:
+        try:
+            n = os.write(self.port.fileno(), self._pending)
+        except (BlockingIOError, InterruptedError):
+            return
+        except OSError as err:
+            self._lost(err)
+            return
+        del self._pending[:n]
+
+    def _close_idle(self) -> None:
+        for fd in (self._idle_r, self._idle_w):
+            try:
+                os.close(fd)
+            except OSError:
+                pass
+
+    def close(self) -> None:
+        if self.port is not None:
+            self.port.close()
+        self._close_idle()
+
+
+def open_link(spec: LinkSpec, clock: Any) -> Link:
+    if spec.kind == "udpout":
+        return UdpOutLink(spec)
+    if spec.kind == "udpin":
+        return UdpInLink(spec, clock)
+    if spec.kind == "tcpin":
+        return TcpInLink(spec)
+    if spec.kind == "serial":
+        return SerialLink(spec)
+    raise ValueError(f"unknown link kind {spec.kind!r}")

@@ -1,0 +1,390 @@
+"""MAVLink 2 message signing: the key file, the timestamp, the acceptance policy, verification.
+
+Mechanism (mavlink-devguide guide/message_signing.md; reference mavlink.md §7.1): a signed frame
+has incompat flag 0x01 and 13 more bytes, link_id (u8), timestamp (u48, 10 µs units since
+2015-01-01) and signature = SHA-256(key ‖ header ‖ payload ‖ CRC ‖ link_id ‖ timestamp)[:6].
+
+Why we verify ourselves (reference §7.2): pymavlink's `check_signature` stores the stream's
+timestamp *before* it checks the signature, so one forged frame with a future timestamp makes
+every genuine frame of that (link, system, component) look like a replay. Our decoders therefore
+run pymavlink with no key (it parses, never judges) and `Verifier.check` judges each frame:
+signature first (constant-time compare), then the replay window, and only a frame whose signature
+is good moves a stream's timestamp.
+
+Outgoing: pymavlink packs and signs (`Signing.stamp(mav)` just before each pack), with our own
+timestamp: max(wall clock, last + 1), never below what was persisted.
+
+Timestamp persistence: the key file holds a bound: no timestamp we sent or accepted is above
+it. Before the live timestamp would pass it, the bound moves PERSIST_STEP ahead (one small atomic
+write every PERSIST_STEP of timestamp time, 10 s). A restart starts sending at bound + 1 and
+refuses every incoming frame at or below the bound, so neither our frames nor captured ones can be
+replayed across a restart, even after a hard kill or a clock that went backwards at boot (a
+Raspberry Pi has no RTC). The price: for up to PERSIST_STEP after a quick restart a peer's signed
+frames are refused until its timestamp passes the bound; peers adopt our (newer) timestamps as
+soon as they hear us [DG-sig], so that is quick.
+
+Policy (`accept`, a pure function; reference §7.4 Recommend): with signing on, a link marked
+secure (USB/loopback: physically ours) accepts everything; other links accept a frame only if it
+is validly signed and fresh, except RADIO_STATUS (109) and RADIO (166), which radios inject
+unsigned (ArduPilot, MAVProxy and QGC accept them), and HEARTBEAT, accepted for display only:
+the service lets it change nothing. PARAM_SET, commands, calibration, FTP and everything else
+unsigned is dropped. SETUP_SIGNING is accepted on secure links only, signed or not, whatever the
+state. A key file that exists but cannot be used fails closed: nothing unsigned is accepted on
+insecure links, nothing can be verified, and a secure link can set a new key.
+
+Key file: `<state dir>/signing.json`, mode 0600, written atomically (temporary file created
+0600, fsync, rename, fsync the directory). The key is never a parameter and never logged: logs
+and STATUSTEXT show a fingerprint (SHA-256 of the key, 16 hex digits).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+import enum
+import hashlib
+import hmac
+import json
+import logging
+import os
+from pathlib import Path
+import secrets
+import stat
+import struct
+import time
+from typing import Callable
+
+from params.atomic_file import fsync_directory, remove_stale_temporaries, write_atomically
+
+log = logging.getLogger(__name__)
+
+KEY_BYTES = 32
+IFLAG_SIGNED = 0x01                     # MAVLINK_IFLAG_SIGNED
+SIGNATURE_BLOCK = 13                    # link_id (1) + timestamp (6) + signature (6)
+MAGIC_V2 = 0xFD
+EPOCH_UNIX_S = 1_420_070_400            # 2015-01-01 00:00:00 UTC
+TICKS_PER_S = 100_000                   # timestamp unit 10 µs
+TIMESTAMP_MAX = (1 << 48) - 1
+NEW_STREAM_WINDOW = 60 * TICKS_PER_S    # a new stream may be at most one minute behind us [DG-sig]
+PERSIST_STEP = 10 * TICKS_PER_S         # the stored bound moves this far ahead of the live timestamp
+MAX_STREAMS = 256                       # streams remembered (only validly signed ones get in)
+FILENAME = "signing.json"
+FORMAT = "minimu-ahrs.signing"
+VERSION = 1
+
+MSG_HEARTBEAT, MSG_RADIO_STATUS, MSG_RADIO, MSG_SETUP_SIGNING = 0, 109, 166, 256
+UNSIGNED_OK = frozenset({MSG_RADIO_STATUS, MSG_RADIO})     # injected by radios, unsigned
+DISPLAY_ONLY = frozenset({MSG_HEARTBEAT})
+
+
+class Verdict(enum.Enum):
+    ACCEPT = "accept"
+    DISPLAY = "display"        # seen (the peer exists) but changes nothing: no handler runs
+    REJECT = "reject"
+
+
+class Sig(enum.Enum):
+    """What `Verifier.check` found in one frame."""
+    NONE = "unsigned"
+    VALID = "valid"
+    BAD = "bad signature"
+    REPLAY = "old timestamp"
+    STALE = "new stream too old"
+
+
+def accept(msg_id: int, sig: Sig, link_secure: bool, signing_on: bool) -> Verdict:
+    """The acceptance policy (module docstring). `signing_on`: a key is in force, or the key
+    file is unusable (fail closed)."""
+    if msg_id == MSG_SETUP_SIGNING:
+        return Verdict.ACCEPT if link_secure else Verdict.REJECT
+    if not signing_on or link_secure or sig is Sig.VALID:
+        return Verdict.ACCEPT
+    if msg_id in UNSIGNED_OK and sig is Sig.NONE:
+        return Verdict.ACCEPT
+    if msg_id in DISPLAY_ONLY:
+        return Verdict.DISPLAY
+    return Verdict.REJECT
+
+
+def fingerprint(key: bytes) -> str:
+    """A name for a key that does not reveal it: SHA-256(key), 16 hex digits."""
+    return hashlib.sha256(bytes(key)).hexdigest()[:16]
+
+
+def key_from_passphrase(passphrase: str) -> bytes:
+    """SHA-256 of the UTF-8 passphrase: what MAVProxy's `signing setup` and Mission Planner use."""
+    return hashlib.sha256(passphrase.encode("utf-8")).digest()
+
+
+def unix_to_ticks(unix_s: float) -> int:
+    return max(0, min(TIMESTAMP_MAX, int((unix_s - EPOCH_UNIX_S) * TICKS_PER_S)))
+
+
+# -- the key file ----------------------------------------------------------------------------------
+class KeyFileError(Exception):
+    """The key file exists but cannot be used (the message says why, never the key)."""
+
+
+@dataclass
+class KeyRecord:
+    key: bytes
+    timestamp: int = 0
+
+
+class KeyStore:
+    def __init__(self, directory: str | os.PathLike, filename: str = FILENAME):
+        self.directory = Path(directory)
+        self.path = self.directory / filename
+
+    def __str__(self) -> str:
+        return str(self.path)
+
+    def load(self) -> KeyRecord | None:
+        """The stored key, None if there is no file; KeyFileError if it exists but is unusable.
+        A file readable by others is made owner-only, with a warning (the key may have leaked)."""
+        remove_stale_temporaries(self.path)
+        try:
+            fd = os.open(self.path, os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0))
+        except FileNotFoundError:
+            return None
+        except OSError as err:
+            raise KeyFileError(f"{self.path}: cannot open: {err.strerror or err}") from None
+        try:
+            mode = os.fstat(fd).st_mode
+            if not stat.S_ISREG(mode):
+                raise KeyFileError(f"{self.path}: not a regular file")
+            if mode & 0o077:
+                log.warning("%s was readable by others (mode %o); made owner-only. Consider a new key.",
+                            self.path, stat.S_IMODE(mode))
+                try:
+                    os.fchmod(fd, 0o600)
+                except OSError as err:
+                    raise KeyFileError(f"{self.path}: cannot make it owner-only: {err}") from None
+            data = b""
+            while chunk := os.read(fd, 4096):
+                data += chunk
+                if len(data) > 65536:
+                    raise KeyFileError(f"{self.path}: too large to be a key file")
+        except OSError as err:
+            raise KeyFileError(f"{self.path}: cannot read: {err.strerror or err}") from None
+        finally:
+            os.close(fd)
+        return parse(data, self.path)
+
+    def save(self, record: KeyRecord) -> None:
+        """Atomically replace the file (mode 0600 from creation). Raises OSError."""
+        if not self.directory.exists():
+            self.directory.mkdir(parents=True, mode=0o700, exist_ok=True)
+        write_atomically(self.path, render(record), 0o600)
+
+    def remove(self) -> bool:
+        """Delete the key file; True if there was one."""
+        try:
+            self.path.unlink()
+        except FileNotFoundError:
+            return False
+        fsync_directory(self.directory)
+        return True
+
+
+def render(record: KeyRecord) -> bytes:
+    doc = {"format": FORMAT, "version": VERSION, "key": record.key.hex(), "timestamp": int(record.timestamp)}
+    return (json.dumps(doc) + "\n").encode()
+
+
+def parse(data: bytes, where: object = "<key file>") -> KeyRecord:
+    try:
+        doc = json.loads(data.decode("utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError):
+        raise KeyFileError(f"{where}: not a complete signing key file") from None
+    if not isinstance(doc, dict) or doc.get("format") != FORMAT or doc.get("version") != VERSION:
+        raise KeyFileError(f"{where}: not a {FORMAT} version {VERSION} file")
+    key_hex, ts = doc.get("key"), doc.get("timestamp", 0)
+    try:
+        key = bytes.fromhex(key_hex) if isinstance(key_hex, str) else b""
+    except ValueError:
+        key = b""
+    if len(key) != KEY_BYTES:
+        raise KeyFileError(f"{where}: the key is not {KEY_BYTES} bytes of hex")
+    if isinstance(ts, bool) or not isinstance(ts, int) or not 0 <= ts <= TIMESTAMP_MAX:
+        raise KeyFileError(f"{where}: bad timestamp")
+    return KeyRecord(key, ts)
+
+
+def generate_key() -> bytes:
+    return secrets.token_bytes(KEY_BYTES)
+
+
+# -- frames ----------------------------------------------------------------------------------------
+def frame_signature_fields(frame: bytes) -> tuple[int, int, int, int] | None:
+    """(link_id, timestamp, srcSystem, srcComponent) of a signed MAVLink 2 frame, else None."""
+    if len(frame) < 12 + SIGNATURE_BLOCK or frame[0] != MAGIC_V2 or not frame[2] & IFLAG_SIGNED:
+        return None
+    if len(frame) != 10 + frame[1] + 2 + SIGNATURE_BLOCK:
+        return None
+    link_id = frame[-13]
+    lo, hi = struct.unpack("<IH", frame[-12:-6])
+    return link_id, lo | (hi << 32), frame[5], frame[6]
+
+
+# -- state -----------------------------------------------------------------------------------------
+class Signing:
+    """The unit's signing state: the key (or none, or unusable), the timestamp, the streams seen.
+
+    `wall_s` is the wall clock (Unix seconds, for the timestamp); the store may be None (memory
+    only, tests). Thread use: one service loop owns it (STYLE §4.8)."""
+
+    def __init__(self, store: KeyStore | None, wall_s: Callable[[], float] = time.time, link_id: int = 0):
+        self.store, self.wall_s, self.link_id = store, wall_s, link_id
+        self.key: bytes | None = None
+        self.broken: str | None = None            # why the key file is unusable (fail closed)
+        self.timestamp = 0                        # the last timestamp we used or adopted
+        self._stored_ts = 0                       # persisted bound on every timestamp used or seen
+        self.replay_floor = 0                     # incoming timestamps at or below it are refused
+        self.streams: dict[tuple[int, int, int], int] = {}
+        self.counts = {s: 0 for s in Sig}
+        self.rejected = 0
+        self.persist_errors = 0
+        if store is not None:
+            self._load()
+
+    @property
+    def on(self) -> bool:
+        """True when unsigned traffic is restricted: a key is in force, or the key file is unusable."""
+        return self.key is not None or self.broken is not None
+
+    def _load(self) -> None:
+        try:
+            record = self.store.load()                           # type: ignore[union-attr]
+        except KeyFileError as err:
+            self.broken = str(err)
+            log.error("signing: %s; unsigned traffic refused on insecure links until a key is set "
+                      "over a secure link or with `minimu-ahrs signing keygen`", err)
+            return
+        if record is None:
+            log.info("signing: off (no key at %s)", self.store)
+            return
+        self.key = record.key
+        self._stored_ts = self.timestamp = self.replay_floor = record.timestamp
+        log.info("signing: on, key %s from %s", fingerprint(record.key), self.store)
+
+    # -- the key ------------------------------------------------------------------------------------
+    def set_key(self, key: bytes, initial_timestamp: int = 0) -> None:
+        """Use `key` from now on (persisted if there is a store); an all-zero key disables signing."""
+        if len(key) != KEY_BYTES:
+            raise ValueError(f"a signing key is {KEY_BYTES} bytes")
+        self.streams.clear()
+        self.timestamp = max(self.timestamp, min(int(initial_timestamp), TIMESTAMP_MAX))
+        if not any(key):
+            self.key, self.broken = None, None
+            if self.store is not None:
+                self.store.remove()
+            log.warning("signing: disabled")
+            return
+        self.key, self.broken = bytes(key), None
+        self._persist(max(unix_to_ticks(self.wall_s()), self.timestamp) + PERSIST_STEP)
+        log.warning("signing: key %s in force", fingerprint(self.key))
+
+    def _persist(self, ts: int) -> None:
+        if self.store is None or self.key is None:
+            self._stored_ts = ts
+            return
+        try:
+            self.store.save(KeyRecord(self.key, ts))
+            self._stored_ts = ts
+        except OSError as err:
+            self.persist_errors += 1
+            log.error("signing: cannot save the timestamp to %s: %s", self.store, err)
+
+    # -- outgoing -------------------------------------------------------------------------------
+    def next_timestamp(self) -> int:
+        """The timestamp for the next frame we sign: max(wall clock, last + 1), persisted bound kept."""
+        self.timestamp = max(unix_to_ticks(self.wall_s()), self.timestamp + 1)
+        self._keep_bound()
+        return self.timestamp
+
+    def _keep_bound(self) -> None:
+        if self.timestamp > self._stored_ts:
+            self._persist(min(TIMESTAMP_MAX, self.timestamp + PERSIST_STEP))
+
+    def stamp(self, mav) -> None:
+        """Prepare pymavlink's MAVLink object `mav` to sign the next pack() with our key and
+        timestamp, or not at all when there is no key."""
+        s = mav.signing
+        if self.key is None:
+            s.sign_outgoing, s.secret_key = False, None
+            return
+        s.secret_key, s.sign_outgoing, s.link_id = self.key, True, self.link_id
+        s.timestamp = self.next_timestamp()
+
+    # -- incoming -------------------------------------------------------------------------------
+    def check(self, frame: bytes) -> Sig:
+        """Judge one whole frame (as pymavlink's `get_msgbuf()`): signature, then freshness."""
+        fields = frame_signature_fields(bytes(frame))
+        if fields is None:
+            return self._count(Sig.NONE)
+        if self.key is None:
+            return self._count(Sig.BAD)          # nothing to verify with: never VALID
+        expected = hashlib.sha256(self.key + bytes(frame[:-6])).digest()[:6]
+        if not hmac.compare_digest(expected, bytes(frame[-6:])):
+            return self._count(Sig.BAD)
+        link_id, ts, sysid, compid = fields
+        if ts <= self.replay_floor:
+            return self._count(Sig.REPLAY)             # sent before our last restart, at the latest
+        key = (link_id, sysid, compid)
+        last = self.streams.get(key)
+        if last is not None:
+            if ts <= last:
+                return self._count(Sig.REPLAY)
+        elif ts + NEW_STREAM_WINDOW < self.timestamp:
+            return self._count(Sig.STALE)
+        if last is None and len(self.streams) >= MAX_STREAMS:
+            self.streams.pop(min(self.streams, key=self.streams.__getitem__))
+        self.streams[key] = ts
+        if ts > self.timestamp:
+            self.timestamp = ts                            # adopt a newer good timestamp [DG-sig]
+            self._keep_bound()
+        return self._count(Sig.VALID)
+
+    def _count(self, sig: Sig) -> Sig:
+        self.counts[sig] += 1
+        return sig
+
+    def verdict(self, msg, link_secure: bool) -> Verdict:
+        """Check `msg`'s frame and apply the policy."""
+        sig = self.check(msg.get_msgbuf())
+        v = accept(msg.get_msgId(), sig, link_secure, self.on)
+        if v is Verdict.REJECT:
+            self.rejected += 1
+        return v
+
+
+# -- the service side --------------------------------------------------------------------------------
+def install(service, signing: Signing) -> None:
+    """Sign what the service sends, judge what it receives, serve SETUP_SIGNING. Uses the
+    `service.encoder.signer` and `service.admit` hooks."""
+    from mavlink.protocol.codec import M
+
+    service.signing = signing
+    service.encoder.signer = signing
+
+    def admit(state, peer, msg) -> bool:
+        verdict = signing.verdict(msg, bool(getattr(state.link, "secure", False)))
+        if verdict is Verdict.REJECT:
+            log.debug("signing: dropped %s from %s on %s", msg.get_type(), peer, state.link)
+        return verdict is Verdict.ACCEPT
+
+    service.admit = admit
+
+    def on_setup_signing(inbound) -> None:
+        m = inbound.msg
+        if not getattr(inbound.link, "secure", False):
+            return                                         # the policy drops it already
+        ids = service.identity
+        if m.target_system != ids.sysid or m.target_component not in (0, ids.compid):
+            return                                         # never act on a broadcast key
+        key = bytes(m.secret_key)[:KEY_BYTES].ljust(KEY_BYTES, b"\0")
+        # Say so before switching (reference §7.4: QGC #14250), unsigned or with the old key.
+        text = ("signing disabled" if not any(key) else f"signing key {fingerprint(key)} set")
+        service.reply(inbound, M.MAVLink_statustext_message(M.MAV_SEVERITY_NOTICE, text.encode(), 0, 0))
+        signing.set_key(key, int(m.initial_timestamp))
+
+    service.handlers["SETUP_SIGNING"] = on_setup_signing

@@ -1,0 +1,41 @@
+"""The paper's flat compass calibration (SPEC §2.2 eq. 4–6), PREFLIGHT_CALIBRATION p2=1.
+
+reference/mavlink.md §6.e Recommend: offer the 2-D method as its own entry point, e.g.
+PREFLIGHT_CALIBRATION p2=1 with STATUSTEXT prompts (ArduPilot itself starts nothing for p2=1, so
+the command is free; MAVSDK's `calibrate_magnetometer` sends it too, clients.md §2.4). The user
+turns the board once about the vertical on a level surface; the session fits by itself once every
+heading sector has been seen. The result replaces the whole compass calibration (raw field in):
+COMPASS_OFS_X/Y (Z 0), COMPASS_DIA_X/Y = the scale factors Xsf, Ysf (Z 1), COMPASS_ODI = 0.
+"""
+from __future__ import annotations
+
+from ahrs.calibration import PlanarMagCalSession
+from ahrs.types import MagSample
+from mavlink.unit.calibration.session_flow import SessionFlow
+from mavlink.unit.settings import mag_values
+
+
+class PlanarMagFlow(SessionFlow):
+    kind, title = "mag", "Compass (flat)"
+    start_text = "Compass calibration: turn the vehicle one full turn, slowly, on a level surface"
+
+    def __init__(self, cal, request):
+        super().__init__(cal, request, PlanarMagCalSession(timeout_s=cal.settings.sample_timeout_s))
+
+    def feed(self, sample, now_s: float) -> None:
+        if isinstance(sample, MagSample):
+            self.session.add_sample(sample, now_s)
+
+    def extra_timeout(self, now_s: float) -> str | None:
+        if now_s - self._t_start_s > self.cal.settings.planar_timeout_s:
+            return (f"the turn was not complete after {self.cal.settings.planar_timeout_s:.0f} s "
+                    f"({self.session.progress_pct:.0f}% of the headings seen)")
+        return None
+
+    def result_values(self) -> dict[str, float]:
+        return mag_values(self.session.result.to_model())
+
+    def success_text(self, values: dict[str, float]) -> str:
+        fit = self.session.result
+        return (f"Compass calibrated (flat): offsets {values['COMPASS_OFS_X']:.0f}, "
+                f"{values['COMPASS_OFS_Y']:.0f} mgauss, fitness {fit.fitness_mgauss:.1f} mgauss")

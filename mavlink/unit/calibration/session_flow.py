@@ -1,0 +1,116 @@
+"""A PREFLIGHT_CALIBRATION flow around one collecting session (gyro, level, simple accel, flat compass).
+
+Wire sequence (reference/mavlink.md §6.a Recommend, §4 long-running commands, §6.g):
+    GCS → COMMAND_LONG(241, …)
+    unit → COMMAND_ACK(241, IN_PROGRESS, progress 0)            at once; system_status CALIBRATING
+    unit → STATUSTEXT what to do                                ("[cal] calibration started: 2 <kind>")
+    unit → COMMAND_ACK(241, IN_PROGRESS, progress n)            at most 1 Hz ("[cal] progress <n>")
+    unit → PARAM_VALUE for each result parameter                (success only; stored and applied)
+    unit → STATUSTEXT result, COMMAND_ACK(241, ACCEPTED)        ("[cal] calibration done: <kind>")
+       or  STATUSTEXT reason, COMMAND_ACK(241, FAILED)          ("[cal] calibration failed: <reason>")
+       or  COMMAND_ACK(241, CANCELLED) after an all-zero 241    ("[cal] calibration cancelled")
+MAVProxy prints every ACK (clients.md §3.4); MAVSDK turns IN_PROGRESS into progress and ends on
+the `[cal]` text (clients.md §2.4). Subclasses say which samples feed the session and which
+parameters a successful result writes.
+"""
+from __future__ import annotations
+
+from ahrs.calibration import SessionState
+from ahrs.errors import CalibrationFailed
+from mavlink.protocol.codec import M
+from mavlink.unit.calibration.runner import Flow
+
+MAV_RESULT_CANCELLED = getattr(M, "MAV_RESULT_CANCELLED", 6)   # missing from pymavlink 2.4.x dialects
+
+
+class SessionFlow(Flow):
+    title = ""                       # "Gyro", "Level", ... for the STATUSTEXTs
+    start_text = ""
+
+    def __init__(self, cal, request, session):
+        super().__init__(cal)
+        self.request, self.session = request, session
+        self._next_progress_s = 0.0
+        self._t_start_s = 0.0
+
+    # -- what subclasses define ---------------------------------------------------------------
+    def feed(self, sample, now_s: float) -> None:
+        raise NotImplementedError
+
+    def result_values(self) -> dict[str, float]:
+        """The parameters of a successful result (may raise CalibrationFailed / ValueError)."""
+        raise NotImplementedError
+
+    def success_text(self, values: dict[str, float]) -> str:
+        return f"{self.title} calibration successful"
+
+    def extra_timeout(self, now_s: float) -> str | None:
+        """A flow-specific reason to give up now (e.g. the flat turn takes too long), else None."""
+        return None
+
+    # -- Flow ---------------------------------------------------------------------------------
+    def start(self, now_s: float) -> None:
+        self._t_start_s = now_s
+        self.session.start(now_s)
+        self.request.ack(M.MAV_RESULT_IN_PROGRESS, 0)
+        self._next_progress_s = now_s + self.cal.settings.ack_progress_period_s
+        self.cal.narrator.started(self.kind)
+        if self.start_text:
+            self.cal.text(self.start_text)
+
+    def on_sample(self, sample, now_s: float) -> None:
+        self.feed(sample, now_s)
+        self._check(now_s)
+
+    def tick(self, now_s: float) -> None:
+        self.session.update(now_s)
+        reason = self.extra_timeout(now_s) if not self.session.state.done else None
+        if reason:
+            self.session.cancel()
+            self._fail(reason)
+            return
+        self._check(now_s)
+
+    def cancel(self, now_s: float) -> None:
+        self.session.cancel()
+        self.cal.text(f"{self.title} calibration cancelled", M.MAV_SEVERITY_WARNING)
+        self.cal.narrator.cancelled()
+        self.request.ack(MAV_RESULT_CANCELLED)
+        self.end()
+
+    # -- internals ----------------------------------------------------------------------------
+    def _check(self, now_s: float) -> None:
+        if not self.busy:
+            return
+        state = self.session.state
+        if state is SessionState.SUCCESS:
+            self._succeed()
+        elif state.done:
+            self._fail(self.session.message or state.value)
+        elif now_s >= self._next_progress_s:
+            self._next_progress_s = now_s + self.cal.settings.ack_progress_period_s
+            pct = self.session.progress_pct
+            self.request.ack(M.MAV_RESULT_IN_PROGRESS, int(pct))
+            self.cal.narrator.progress(pct)
+
+    def _succeed(self) -> None:
+        try:
+            values = self.result_values()
+        except (CalibrationFailed, ValueError) as err:
+            self._fail(str(err))
+            return
+        refused = self.cal.apply(values)
+        if refused:
+            self._fail(f"result out of range: {refused}")
+            return
+        self.cal.narrator.progress(100)
+        self.cal.text(self.success_text(values))
+        self.cal.narrator.done(self.kind)
+        self.request.ack(M.MAV_RESULT_ACCEPTED)
+        self.end()
+
+    def _fail(self, reason: str) -> None:
+        self.cal.text(f"{self.title} calibration FAILED: {reason}", M.MAV_SEVERITY_CRITICAL)
+        self.cal.narrator.failed(reason)
+        self.request.ack(M.MAV_RESULT_FAILED)
+        self.end()

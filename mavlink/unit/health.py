@@ -1,0 +1,86 @@
+"""Sensor and AHRS health for SYS_STATUS and HEARTBEAT.system_status (reference/mavlink.md §2.4).
+
+A sensor is healthy when its reads succeed, it delivered new data within `stale_s`, and every
+extra check registered for it passes. The drivers' "stuck axis" heuristic is not used: it needs
+sensor noise, and the noise-free simulator (`serve --imu sim`) trips it on every rest, so it
+would flap the bit; `Health.add_check` can add it where the noise is known to be there. Extra checks are how other
+parts of the unit (calibration, for example "gyro not calibrated") make a bit unhealthy without
+touching this module:
+
+    service.health.add_check("gyro", lambda: None if calibrated else "not calibrated")
+
+The AHRS bit is healthy when the filter has converged and gyro and accelerometer are healthy.
+`update()` returns the transitions since the last call, so the service can announce them.
+"""
+from __future__ import annotations
+
+from typing import Callable
+
+from mavlink.unit.sampler import SENSORS, Sampler
+
+BITS = (*SENSORS, "ahrs")
+STALE_PERIODS = 10               # no new data for this many nominal sample periods ...
+STALE_MIN_S = 0.5                # ... and at least this long: the sensor is stale
+
+
+class Health:
+    def __init__(self, sampler: Sampler, t_start_s: float):
+        self.sampler = sampler
+        rates = sampler.board.rates_hz
+        self.stale_s = {n: max(STALE_MIN_S, STALE_PERIODS / max(rates.get(n, 1.0), 0.1)) for n in SENSORS}
+        self._checks: dict[str, list[Callable[[], str | None]]] = {n: [] for n in BITS}
+        self._t_start_s = t_start_s
+        self.present: frozenset[str] = frozenset(BITS)
+        self.enabled: frozenset[str] = frozenset(BITS)
+        self.healthy: frozenset[str] = frozenset()
+        self.reasons: dict[str, str] = {}
+
+    def add_check(self, bit: str, check: Callable[[], str | None]) -> None:
+        """Register `check()`: while it returns a reason (text for the STATUSTEXT) the `bit`
+        ("gyro", "accel", "mag", "ahrs") is unhealthy; None means healthy."""
+        if bit not in self._checks:
+            raise ValueError(f"unknown health bit {bit!r}; choose one of {', '.join(BITS)}")
+        self._checks[bit].append(check)
+
+    def _sensor_reason(self, name: str, now_s: float) -> str | None:
+        latest = self.sampler.latest
+        if name not in latest.healthy:
+            return latest.errors.get(name, "read failed")
+        last = latest.last_data_s.get(name, self._t_start_s)
+        if now_s - last > self.stale_s[name]:
+            return f"no data for {now_s - last:.1f} s"
+        return None
+
+    def update(self, now_s: float) -> list[tuple[str, bool, str]]:
+        """Recompute; returns (bit, now_healthy, reason) for every bit that changed."""
+        reasons: dict[str, str] = {}
+        for name in SENSORS:
+            why = self._sensor_reason(name, now_s)
+            if why is None:
+                why = self._failed_check(name)
+            if why is not None:
+                reasons[name] = why
+        est = self.sampler.filter.estimate()
+        if not est.converged:
+            reasons["ahrs"] = "not converged"
+        elif "gyro" in reasons or "accel" in reasons:
+            reasons["ahrs"] = "needs gyro and accelerometer"
+        elif (why := self._failed_check("ahrs")) is not None:
+            reasons["ahrs"] = why
+        healthy = frozenset(b for b in BITS if b not in reasons)
+        changes = [(b, b in healthy, reasons.get(b, "")) for b in BITS
+                   if (b in healthy) != (b in self.healthy)]
+        self.healthy, self.reasons = healthy, reasons
+        return changes
+
+    def _failed_check(self, bit: str) -> str | None:
+        """The reason of the first extra check of `bit` that fails, or None."""
+        for check in self._checks[bit]:
+            why = check()
+            if why is not None:
+                return why
+        return None
+
+    @property
+    def sensors_ok(self) -> bool:
+        return all(n in self.healthy for n in SENSORS)

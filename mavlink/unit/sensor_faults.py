@@ -1,0 +1,178 @@
+"""Sensor faults: back-off for a sensor that stops answering, and health checks for flaky,
+saturated and stuck sensors (issue 9 "Faults"; reference/mavlink.md §2.4).
+
+- `BackoffBoard` wraps the board the sampler reads. After a read of a sensor fails, that sensor
+  is not read again until a retry time that doubles with every failed retry (BACKOFF_FIRST_S up
+  to BACKOFF_MAX_S); meanwhile its reads raise the last BusError again, so the sampler keeps it
+  unhealthy. A chip that was gone and answers again is configured again by the driver on its
+  first successful transaction (ahrs.drivers.minimu9 `_guarded`), so recovery needs no restart,
+  and a dead sensor costs a handful of bus transactions a second instead of one per poll (a bus
+  whose transactions each time out would otherwise stall every poll).
+- Checks added to `service.health` (the service announces each transition once in STATUSTEXT and
+  in SYS_STATUS health):
+    flaky      failing now; or, once it failed twice in a row or FLAKY_FAILURES times within
+               RECOVER_S, until RECOVER_S without a failure: a NACK burst keeps the bit down for
+               its whole length instead of flapping it at the poll rate, and one stray NACK is
+               not news;
+    saturated  an axis at the clip value of its range for SATURATED_S without a break;
+    stuck      an axis that showed sensor noise (it changed in most consecutive samples of a
+               window) and then repeats one count for STUCK_SAMPLES samples. A noise-free axis
+               (the default simulator) is never judged, so rest and one-axis motion do not trip it.
+"""
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass, field
+import logging
+
+from ahrs.errors import BusError
+
+log = logging.getLogger(__name__)
+
+SENSORS = ("gyro", "accel", "mag")
+BACKOFF_FIRST_S = 0.05
+BACKOFF_MAX_S = 2.0
+RECOVER_S = 1.0
+FLAKY_FAILURES = 3
+SATURATED_S = 0.5
+NOISE_WINDOW = 64                 # samples
+NOISE_FRACTION = 0.5              # of consecutive samples that differ: the axis is noisy
+STUCK_SAMPLES = 64
+
+
+@dataclass
+class _Backoff:
+    failures: int = 0                      # failed attempts in a row
+    retry_s: float = float("-inf")
+    last_error: BusError | None = None
+    attempts: int = 0                      # reads passed through to the chip
+    skipped: int = 0                       # reads refused while backing off
+    recent: deque = field(default_factory=lambda: deque(maxlen=64))   # times of failures
+    latched_until: float = float("-inf")   # flaky until then (hysteresis)
+
+
+class BackoffBoard:
+    """The board, with per-sensor retry back-off; everything else is passed through."""
+
+    def __init__(self, board, clock, first_s: float = BACKOFF_FIRST_S, max_s: float = BACKOFF_MAX_S):
+        self._board, self._clock = board, clock
+        self._first_s, self._max_s = first_s, max_s
+        self.backoff = {name: _Backoff() for name in SENSORS}
+
+    def __getattr__(self, name):
+        return getattr(self._board, name)
+
+    def _read(self, name: str, fn):
+        st = self.backoff[name]
+        now = self._clock.now_s()
+        if st.failures and now < st.retry_s and st.last_error is not None:
+            st.skipped += 1
+            # the same error again, with a fresh traceback (re-raising one object grows its
+            # traceback by a frame each time: found by bench/soak.py --sim-hours)
+            raise st.last_error.with_traceback(None)
+        st.attempts += 1
+        try:
+            value = fn()
+        except BusError as err:
+            st.failures += 1
+            st.last_error = err
+            st.recent.append(now)
+            # the first retry at the next poll, then BACKOFF_FIRST_S doubling up to BACKOFF_MAX_S
+            st.retry_s = now + (0.0 if st.failures == 1 else
+                                min(self._max_s, self._first_s * 2 ** (st.failures - 2)))
+            recent = sum(1 for t in st.recent if now - t < RECOVER_S)
+            if st.failures >= 2 or recent >= FLAKY_FAILURES or now < st.latched_until:
+                st.latched_until = now + RECOVER_S
+            raise
+        if st.failures:
+            log.info("%s answers again after %d failed reads", name, st.failures)
+        st.failures = 0
+        return value
+
+    def read_gyro(self):
+        return self._read("gyro", self._board.read_gyro)
+
+    def read_accel(self):
+        return self._read("accel", self._board.read_accel)
+
+    def read_mag(self):
+        return self._read("mag", self._board.read_mag)
+
+    def flaky(self, name: str, now_s: float) -> bool:
+        st = self.backoff[name]
+        return st.failures > 0 or now_s < st.latched_until
+
+
+class _AxisWatch:
+    """Per sensor: saturation time and the noise/stuck heuristic, fed with raw counts."""
+
+    def __init__(self):
+        self.saturated_since: float | None = None
+        self.last: tuple[int, int, int] | None = None
+        self.changed = [deque(maxlen=NOISE_WINDOW) for _ in range(3)]
+        self.noisy = [False, False, False]
+        self.same = [0, 0, 0]
+
+    def observe(self, raw, saturated_axes, now_s: float) -> None:
+        if saturated_axes:
+            if self.saturated_since is None:
+                self.saturated_since = now_s
+        else:
+            self.saturated_since = None
+        if self.last is not None:
+            for i in range(3):
+                diff = raw[i] != self.last[i]
+                self.changed[i].append(diff)
+                self.same[i] = 0 if diff else self.same[i] + 1
+                window = self.changed[i]
+                if len(window) == NOISE_WINDOW and sum(window) >= NOISE_FRACTION * NOISE_WINDOW:
+                    self.noisy[i] = True
+        self.last = tuple(raw)
+
+    def stuck_axes(self) -> tuple[int, ...]:
+        return tuple(i for i in range(3) if self.noisy[i] and self.same[i] >= STUCK_SAMPLES)
+
+    def saturated_for(self, now_s: float) -> float:
+        return 0.0 if self.saturated_since is None else now_s - self.saturated_since
+
+
+def _role(sample) -> str | None:
+    name = type(sample).__name__
+    return {"GyroSample": "gyro", "AccelSample": "accel", "MagSample": "mag"}.get(name)
+
+
+def install(service) -> BackoffBoard:
+    """Wrap the service's board in a BackoffBoard and add the health checks; returns the wrapper."""
+    sampler, clock = service.sampler, service.clock
+    board = sampler.board if isinstance(sampler.board, BackoffBoard) else BackoffBoard(sampler.board, clock)
+    sampler.board = board
+    watches = {name: _AxisWatch() for name in SENSORS}
+
+    def on_sample(sample) -> None:
+        role = _role(sample)
+        if role is None or getattr(sample, "raw", None) is None:
+            return
+        drv = board.health.get(role) if hasattr(board, "health") else None
+        watches[role].observe(sample.raw, getattr(drv, "saturated_axes", ()), clock.now_s())
+
+    sampler.listeners.append(on_sample)
+
+    def check(name: str):
+        def reason() -> str | None:
+            now = clock.now_s()
+            w = watches[name]
+            if board.flaky(name, now):
+                return "reads failing (backing off)"
+            if w.saturated_for(now) >= SATURATED_S:
+                return f"axis saturated for {w.saturated_for(now):.1f} s"
+            stuck = w.stuck_axes()
+            if stuck:
+                return "stuck axis " + ", ".join("XYZ"[i] for i in stuck)
+            return None
+        return reason
+
+    for name in SENSORS:
+        service.health.add_check(name, check(name))
+    service.sensor_faults = board
+    service.axis_watch = watches
+    return board

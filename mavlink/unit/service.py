@@ -1,0 +1,455 @@
+"""The service: the composition of board, filter, parameters and links, and its event loop.
+
+One thread, one loop (STYLE §4.8): a selector waits on every link until the next deadline (the
+next sensor poll or message due), so a slow or absent peer never stalls anything. `tick()` does
+all the work due now, so tests can drive the service with a FakeClock and no real waiting.
+
+Timing (issue 6 "Timing"): the sensors are polled when they should have a new sample. A poll that
+finds one schedules the next a little less than one sample period later; a poll that finds none
+retries a tenth of a period later. So polls lock onto the chip's own data-ready phase instead of
+a fixed sleep. The filter runs on every sample (Sampler), and sample-derived messages leave in
+the tick that fused the sample (streams.py), so their latency is the processing time.
+
+The API other modules use (installed from `unit.build_unit` through `install(service, ...)`):
+  service.handlers[MSG_TYPE] = fn(inbound)        messages addressed to us (or broadcast)
+  service.register_command(MAV_CMD_X, fn, cancel)  see commands.py (ACKs, IN_PROGRESS, progress)
+  service.send_statustext(text, severity)          rate-limited, chunked, all links (statustext.py)
+  service.calibrating = True/False                 HEARTBEAT.system_status CALIBRATING
+  service.health.add_check(bit, fn)                SYS_STATUS health and CRITICAL (health.py)
+  service.builders[NAME] = fn() -> Message         a message REQUEST_MESSAGE / streams can send
+  service.reply(inbound, msg), service.broadcast(msg)
+  service.sent_listeners.append(fn(SentEvent))     instrumentation (bench/bench_service.py)
+  service.add_periodic(fn(now_s) -> next_s | None) work paced from the loop (param_protocol.py)
+  service.admit = fn(state, peer, msg) -> bool    a gate before handlers (signing.py), None = all
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+import logging
+import selectors
+import threading
+from typing import Callable, Hashable
+
+from ahrs import frames
+from ahrs.clock import Clock
+from mavlink.protocol import budget, telemetry
+from mavlink.protocol.codec import Decoder, Encoder, M, Message
+from mavlink.protocol.commands import CommandRequest, Commands
+from mavlink.protocol.identity import Identity, identity_from_params
+from mavlink.protocol.links import Link
+from mavlink.protocol.statustext import StatusTextOutbox
+from mavlink.protocol.streams import Streams
+from mavlink.unit.health import Health
+from mavlink.unit.sampler import Sampler
+from params.registry import Registry
+
+log = logging.getLogger(__name__)
+
+__all__ = ["Service", "Inbound", "Identity", "LinkState", "SentEvent"]
+
+HEARTBEAT_HZ = 1.0
+# Stream name -> rate parameter (params/table.py).
+RATE_PARAMS = {"ATTITUDE": "SR_ATTITUDE", "ATTITUDE_QUATERNION": "SR_ATT_QUAT",
+               "SCALED_IMU": "SR_SCALED_IMU", "RAW_IMU": "SR_RAW_IMU",
+               "SYS_STATUS": "SR_SYS_STATUS", "VFR_HUD": "SR_VFR_HUD"}
+# Built from the estimate or the newest samples: sent right after a fresh sample (streams.py).
+SAMPLE_LOCKED = frozenset({"ATTITUDE", "ATTITUDE_QUATERNION", "SCALED_IMU", "RAW_IMU", "VFR_HUD"})
+BOOT_S = 1.0                      # system_status BOOT for at least this long after start
+POLL_LEAD = 0.985                 # after a sample: next poll this fraction of a period later
+POLL_RETRY = 0.03                 # after an empty poll: retry this fraction of a period later
+POLL_RETRIES = 3                  # empty polls in a row before falling back to the period grid
+HEALTH_PERIOD_S = 0.1
+
+
+@dataclass(frozen=True)
+class Inbound:
+    link: Link
+    peer: Hashable
+    msg: Message
+
+
+@dataclass(frozen=True)
+class SentEvent:
+    """One message built and handed to the links: `sample_read_t_s` is when the newest sample in
+    it was read (NaN if none), `t_s` when the last link took the bytes (clock seconds)."""
+    name: str
+    t_s: float
+    sample_read_t_s: float
+    time_boot_ms: int
+    size_bytes: int
+
+
+class LinkState:
+    """Per link: its decoders (one per peer), the rates asked for, and the streams that run.
+
+    `requested_hz` holds what parameters and clients asked for; `explicit` the names set by
+    SET_MESSAGE_INTERVAL, which REQUEST_DATA_STREAM and parameter changes leave alone
+    (reference/mavlink.md §3.2 Recommend); `streams` runs the rates after the byte budget.
+    """
+
+    def __init__(self, link: Link, streams: Streams, requested_hz: dict[str, float]):
+        self.link = link
+        self.streams = streams
+        self.requested_hz = dict(requested_hz)
+        self.explicit: set[str] = set()
+        self.effective_hz: dict[str, float] = {}
+        self.decoders: dict[Hashable, Decoder] = {}
+        self.clamped = False
+
+    def decoder(self, peer: Hashable) -> Decoder:
+        d = self.decoders.get(peer)
+        if d is None:
+            d = self.decoders[peer] = Decoder()
+        return d
+
+
+class Service:
+    def __init__(self, sampler: Sampler, clock: Clock, registry: Registry, links: list[Link],
+                 identity: Identity | None = None):
+        self.sampler, self.clock, self.registry = sampler, clock, registry
+        self.identity = identity or identity_from_params(registry)
+        self.encoder = Encoder(self.identity.sysid, self.identity.compid)
+        self.t_boot_s = clock.now_s()
+        self.calibrating = False           # True while a calibration runs: system_status CALIBRATING
+        self.handlers: dict[str, Callable[[Inbound], None]] = {"COMMAND_LONG": self._on_command_long,
+                                                             "COMMAND_INT": self._on_command_int}
+        self.commands = Commands(self._send_command_ack, clock)
+        self.statustext = StatusTextOutbox()
+        self.health = Health(sampler, self.t_boot_s)
+        self.sent: dict[str, int] = {}
+        self.sent_listeners: list[Callable[[SentEvent], None]] = []
+        self._periodic: list[Callable[[float], float | None]] = []
+        self.admit: Callable[[LinkState, Hashable, Message], bool] | None = None
+        self.builders: dict[str, Callable[[], Message | None]] = {
+            "HEARTBEAT": self._heartbeat, "ATTITUDE": self._attitude,
+            "ATTITUDE_QUATERNION": self._attitude_quaternion, "VFR_HUD": self._vfr_hud,
+            "SCALED_IMU": self._scaled_imu, "RAW_IMU": self._raw_imu, "SYS_STATUS": self._sys_status}
+        self._mount = self._mounting()
+        self._decl_rad = registry.get("MAG_DECL")
+        self._next_poll_s = self.t_boot_s
+        self._empty_polls = 0
+        self._next_health_s = self.t_boot_s
+        self._health_known = False
+        self._busy_s = 0.0
+        self._load_window = (self.t_boot_s, 0.0)    # (start, busy at start)
+        self._load_permille = 0
+        self.links: list[LinkState] = []
+        for link in links:
+            self.add_link(link)
+        registry.subscribe(self._on_param_changed)
+
+    # -- API for protocol modules -------------------------------------------------------------
+    def add_periodic(self, callback: Callable[[float], float | None]) -> None:
+        """`callback(now_s)` runs in every tick and returns when it next needs one (clock s), or None."""
+        self._periodic.append(callback)
+
+    def register_command(self, command: int, handler, cancel=None) -> None:
+        """See commands.py: `handler(CommandRequest) -> MAV_RESULT | None`."""
+        self.commands.register(command, handler, cancel)
+
+    def send_statustext(self, text: str, severity: int = M.MAV_SEVERITY_INFO) -> None:
+        """Queue a STATUSTEXT for every link (≤ 10 Hz, chunked; statustext.py). Also logged."""
+        log.log(_LOG_LEVEL.get(severity, logging.INFO), "statustext: %s", text)
+        self.statustext.post(severity, text)
+
+    # -- links ---------------------------------------------------------------------------------
+    def default_rates(self) -> dict[str, float]:
+        rates = {name: self.registry.get(p) for name, p in RATE_PARAMS.items()}
+        rates["HEARTBEAT"] = HEARTBEAT_HZ
+        return rates
+
+    def add_link(self, link: Link) -> LinkState:
+        streams = Streams({}, self.clock.now_s(), SAMPLE_LOCKED, late_s=1.5 * self.sampler.period_s)
+        state = LinkState(link, streams, self.default_rates())
+        self.links.append(state)
+        self.apply_rates(state)
+        return state
+
+    def state_of(self, link: Link) -> LinkState | None:
+        return next((s for s in self.links if s.link is link), None)
+
+    def set_rate(self, state: LinkState, name: str, hz: float, explicit: bool = False) -> None:
+        """Ask for `name` at `hz` (0 = off) on one link; the byte budget then applies."""
+        state.requested_hz[name] = hz
+        if explicit:
+            state.explicit.add(name)
+        self.apply_rates(state)
+
+    def apply_rates(self, state: LinkState) -> None:
+        """Push the requested rates, after the link's byte budget, to its streams (only those
+        that changed, so a rate set directly on `state.streams` survives unrelated changes)."""
+        fit = budget.fit(state.requested_hz, state.link.bytes_per_s)
+        now = self.clock.now_s()
+        for name, hz in fit.rates_hz.items():
+            if state.effective_hz.get(name) != hz:
+                state.streams.set_rate(name, hz, now)
+        state.effective_hz = fit.rates_hz
+        if fit.clamped and not state.clamped:
+            self.send_statustext(f"{state.link}: rates need {fit.wanted_bytes_per_s:.0f} B/s, "
+                                 f"budget {fit.budget_bytes_per_s:.0f} B/s; slowed", M.MAV_SEVERITY_WARNING)
+        state.clamped = fit.clamped
+
+    def _mounting(self):
+        """q_sensor_body from AHRS_ORIENT and the level trim AHRS_TRIM_X/Y (mavlink.unit.settings)."""
+        from mavlink.unit.settings import trim_angles
+        return frames.trimmed_mounting(self.registry.get_int("AHRS_ORIENT"), *trim_angles(self.registry))
+
+    def _on_param_changed(self, spec, value: float) -> None:
+        if spec.name in ("AHRS_ORIENT", "AHRS_TRIM_X", "AHRS_TRIM_Y"):
+            self._mount = self._mounting()
+        elif spec.name == "MAG_DECL":
+            self._decl_rad = value
+        for stream, pname in RATE_PARAMS.items():
+            if pname == spec.name:
+                for state in self.links:
+                    if stream not in state.explicit:
+                        self.set_rate(state, stream, value)
+
+    # -- time ----------------------------------------------------------------------------------
+    def time_boot_ms(self) -> int:
+        """The one time_boot_ms of every message: ms since the service started, u32 [XC]."""
+        return int((self.clock.now_s() - self.t_boot_s) * 1000.0) & 0xFFFFFFFF
+
+    # -- state ---------------------------------------------------------------------------------
+    def q_ned_body(self):
+        """FRD body → NED (true north when MAG_DECL is set), mounting applied (reference §2.1)."""
+        q = frames.true_north(self.sampler.filter.estimate().q_ned_sensor, self._decl_rad)
+        return frames.body_attitude(q, self._mount)
+
+    def system_status(self) -> int:
+        """MAV_STATE: CALIBRATING > CRITICAL (a sensor failed) > BOOT (starting, filter not
+        converged) > ACTIVE (reference/mavlink.md §1.2). STANDBY is not used: there is nothing
+        to arm, and the unit is doing its job whenever its attitude is valid."""
+        if self.calibrating:
+            return M.MAV_STATE_CALIBRATING
+        if self._health_known and not self.health.sensors_ok:
+            return M.MAV_STATE_CRITICAL
+        if self.clock.now_s() - self.t_boot_s < BOOT_S or not self.sampler.filter.estimate().converged:
+            return M.MAV_STATE_BOOT
+        return M.MAV_STATE_ACTIVE
+
+    def build(self, name: str) -> Message | None:
+        """The message `name` as of now, or None if the unit cannot produce it."""
+        builder = self.builders.get(name)
+        return builder() if builder is not None else None
+
+    def _heartbeat(self):
+        return telemetry.heartbeat(self.identity.mav_type, self.identity.autopilot, self.system_status())
+
+    def _body_rate(self):
+        return telemetry.rotate_to_body(self._mount, self.sampler.filter.estimate().rate_rad_s)
+
+    def _attitude(self):
+        return telemetry.attitude(self.time_boot_ms(), self.q_ned_body(), self._body_rate())
+
+    def _attitude_quaternion(self):
+        return telemetry.attitude_quaternion(self.time_boot_ms(), self.q_ned_body(), self._body_rate())
+
+    def _vfr_hud(self):
+        return telemetry.vfr_hud(self.q_ned_body())
+
+    def _scaled_imu(self):
+        latest = self.sampler.latest
+        body = lambda v: telemetry.rotate_to_body(self._mount, v)  # noqa: E731
+        temp = latest.gyro.temperature_c if latest.gyro else None
+        return telemetry.scaled_imu(self.time_boot_ms(), body(latest.accel_m_s2), body(latest.gyro_rad_s),
+                                    body(latest.mag_gauss), temp)
+
+    def _raw_imu(self):
+        latest, z = self.sampler.latest, (0, 0, 0)
+        return telemetry.raw_imu(int((self.clock.now_s() - self.t_boot_s) * 1e6),
+                                 latest.accel.raw if latest.accel else z,
+                                 latest.gyro.raw if latest.gyro else z,
+                                 latest.mag.raw if latest.mag else z,
+                                 latest.gyro.temperature_c if latest.gyro else None)
+
+    def _sys_status(self):
+        errors = sum(d.bad_frames for s in self.links for d in s.decoders.values())
+        return telemetry.sys_status(set(self.health.present), set(self.health.enabled),
+                                    set(self.health.healthy), self._load_permille, errors)
+
+    # -- health --------------------------------------------------------------------------------
+    def _update_health(self, now_s: float) -> None:
+        changes = self.health.update(now_s)
+        first = not self._health_known
+        self._health_known = True
+        for bit, ok, why in changes:
+            if first and (ok or bit == "ahrs"):
+                continue                      # at start only a sensor already failing is news
+            name = {"ahrs": "AHRS", "gyro": "Gyro", "accel": "Accel", "mag": "Mag"}[bit]
+            if ok:
+                self.send_statustext(f"{name} healthy" if bit != "ahrs" else "AHRS converged",
+                                     M.MAV_SEVERITY_INFO)
+            else:
+                self.send_statustext(f"{name} unhealthy: {why}",
+                                     M.MAV_SEVERITY_WARNING if bit == "ahrs" else M.MAV_SEVERITY_CRITICAL)
+
+    # -- sending -------------------------------------------------------------------------------
+    def _count(self, name: str) -> None:
+        self.sent[name] = self.sent.get(name, 0) + 1
+
+    def send(self, state: LinkState, msg: Message, peer: Hashable | None = None) -> None:
+        state.link.send(self.encoder.encode(msg), peer)
+        self._count(msg.get_type())
+
+    def reply(self, inbound: Inbound, msg: Message) -> None:
+        """Send `msg` back to whoever sent `inbound` (its link and peer only)."""
+        state = self.state_of(inbound.link)
+        if state is not None:
+            self.send(state, msg, inbound.peer)
+
+    def broadcast(self, msg: Message) -> None:
+        """Send `msg` once on every link (every peer of it)."""
+        data = self.encoder.encode(msg)
+        for state in self.links:
+            state.link.send(data)
+        self._count(msg.get_type())
+
+    def _send_due(self, now_s: float, fresh: bool) -> None:
+        tolerance = self.sampler.period_s / 2
+        built: dict[str, tuple[bytes | None, int]] = {}
+        for state in self.links:
+            for name in state.streams.due(now_s, tolerance, fresh):
+                if name not in built:
+                    msg = self.build(name)
+                    t_ms = getattr(msg, "time_boot_ms", 0) if msg is not None else 0
+                    built[name] = (self.encoder.encode(msg) if msg is not None else None, t_ms)
+                    if msg is not None:
+                        self._count(name)
+                data = built[name][0]
+                if data is not None:
+                    state.link.send(data)
+        if self.sent_listeners and built:
+            t_s, read_t_s = self.clock.now_s(), self.sampler.latest.read_t_s
+            for name, (data, t_ms) in built.items():
+                if data is not None:
+                    event = SentEvent(name, t_s, read_t_s if name in SAMPLE_LOCKED else float("nan"),
+                                      t_ms, len(data))
+                    for listener in self.sent_listeners:
+                        listener(event)
+
+    def _send_command_ack(self, req: CommandRequest, result: int, progress: int) -> None:
+        # From our compid, target = requester (reference/mavlink.md §4; MAVSDK checks both [SDK-cs]).
+        self.reply(req.inbound, M.MAVLink_command_ack_message(req.command, result, progress, 0,
+                                                              *req.requester))
+
+    # -- receiving -----------------------------------------------------------------------------
+    def addressed_to_us(self, msg: Message) -> bool:
+        """target_system ∈ {0, ours} and target_component ∈ {0, ours} (clients.md §0.6)."""
+        ts = getattr(msg, "target_system", 0)
+        tc = getattr(msg, "target_component", 0)
+        return ts in (0, self.identity.sysid) and tc in (0, self.identity.compid)
+
+    def receive(self, state: LinkState, peer: Hashable, data: bytes) -> None:
+        for msg in state.decoder(peer).feed(data):
+            handler = self.handlers.get(msg.get_type())
+            if handler is None or not self.addressed_to_us(msg):
+                continue
+            if self.admit is not None and not self.admit(state, peer, msg):
+                continue
+            try:
+                handler(Inbound(state.link, peer, msg))
+            except Exception:  # bad input never ends the service (MAVProxy #733)
+                log.exception("handling %s from %s failed", msg.get_type(), state.link)
+
+    def _on_command_long(self, inbound: Inbound) -> None:
+        m = inbound.msg
+        self.commands.dispatch(m.command, [m.param1, m.param2, m.param3, m.param4, m.param5, m.param6,
+                                           m.param7], (m.get_srcSystem(), m.get_srcComponent()),
+                               inbound, m.confirmation)
+
+    def _on_command_int(self, inbound: Inbound) -> None:
+        # x/y are int32 params 5/6; 0 there means "not set" as NaN does in COMMAND_LONG [DG-cmd].
+        m = inbound.msg
+        self.commands.dispatch(m.command, [m.param1, m.param2, m.param3, m.param4, float(m.x), float(m.y),
+                                           m.z], (m.get_srcSystem(), m.get_srcComponent()), inbound,
+                               0, is_int=True)
+
+    # -- the loop ------------------------------------------------------------------------------
+    def _poll(self, now_s: float) -> bool:
+        # Early polls look at the gyro only; once they keep missing, read everything (a dead
+        # gyro must not hide the other sensors).
+        n = self.sampler.poll(gyro_first=self._empty_polls < POLL_RETRIES)
+        period = self.sampler.period_s
+        if n:
+            self._empty_polls = 0
+            self._next_poll_s = now_s + POLL_LEAD * period
+        else:
+            self._empty_polls += 1
+            wait = POLL_RETRY if self._empty_polls <= POLL_RETRIES else 1.0
+            self._next_poll_s = self.clock.now_s() + wait * period
+        return n > 0
+
+    def tick(self) -> float:
+        """Do everything due now; return the time (clock seconds) of the next deadline."""
+        t0 = self.clock.now_s()
+        fresh = self._poll(t0) if t0 >= self._next_poll_s else False
+        now = self.clock.now_s()
+        if now >= self._next_health_s:
+            self._next_health_s = now + HEALTH_PERIOD_S
+            self._update_health(now)
+            self._update_load(now)
+        self._send_due(now, fresh)
+        for msg in self.statustext.due(now):
+            self.broadcast(msg)
+        wanted = [t for t in (fn(now) for fn in self._periodic) if t is not None]
+        self._busy_s += self.clock.now_s() - t0
+        return min([self._next_poll_s, self._next_health_s, self.statustext.next_due_s(), *wanted]
+                   + [s.streams.next_due_s() for s in self.links])
+
+    def _update_load(self, now_s: float) -> None:
+        start, busy0 = self._load_window
+        if now_s - start >= 1.0:
+            self._load_permille = int(1000 * (self._busy_s - busy0) / (now_s - start))
+            self._load_window = (now_s, self._busy_s)
+
+    def poll_links(self, timeout_s: float, selector: selectors.BaseSelector) -> None:
+        for key, _ in selector.select(timeout_s):
+            state: LinkState = key.data
+            t0 = self.clock.now_s()
+            for peer, data in state.link.receive():
+                self.receive(state, peer, data)
+            self._busy_s += self.clock.now_s() - t0
+
+    def run(self, stop: threading.Event | None = None) -> None:
+        """Serve until `stop` is set (or KeyboardInterrupt)."""
+        stop = stop or threading.Event()
+        # select(2), not epoll: epoll's timeout is whole milliseconds (rounded up), which makes a
+        # 10 ms poll period 10.5-11 ms and loses the sensor's phase; select takes microseconds.
+        # The unit has a handful of descriptors, where select costs nothing extra.
+        selector = selectors.SelectSelector()
+        registered: dict[int, LinkState] = {}
+        try:
+            while not stop.is_set():
+                deadline = self.tick()
+                # Sync after tick(): a send there may have closed a lost serial port's descriptor.
+                self._sync_selector(selector, registered)
+                try:
+                    self.poll_links(max(0.0, min(deadline - self.clock.now_s(), 0.1)), selector)
+                except (OSError, ValueError) as err:      # a descriptor closed under select (EBADF)
+                    log.debug("select: %s; descriptors registered again", err)
+                    selector.close()
+                    selector, registered = selectors.SelectSelector(), {}
+        finally:
+            selector.close()
+
+    def _sync_selector(self, selector: selectors.BaseSelector, registered: dict[int, LinkState]) -> None:
+        """Register exactly the links' current descriptors (they change: TCP clients, reopened ports)."""
+        wanted = {fd: s for s in self.links for fd in [s.link.fileno(), *s.link.extra_filenos()]}
+        for fd in [fd for fd, s in registered.items() if wanted.get(fd) is not s]:
+            selector.unregister(fd)
+            del registered[fd]
+        for fd, s in wanted.items():
+            if fd not in registered:
+                selector.register(fd, selectors.EVENT_READ, s)
+                registered[fd] = s
+
+    def close(self) -> None:
+        for state in self.links:
+            state.link.close()
+
+
+_LOG_LEVEL = {M.MAV_SEVERITY_EMERGENCY: logging.CRITICAL, M.MAV_SEVERITY_ALERT: logging.CRITICAL,
+              M.MAV_SEVERITY_CRITICAL: logging.ERROR, M.MAV_SEVERITY_ERROR: logging.ERROR,
+              M.MAV_SEVERITY_WARNING: logging.WARNING, M.MAV_SEVERITY_NOTICE: logging.INFO,
+              M.MAV_SEVERITY_INFO: logging.INFO, M.MAV_SEVERITY_DEBUG: logging.DEBUG}
