@@ -10,13 +10,17 @@ from __future__ import annotations
 
 import argparse
 import importlib.util
+import os
 import sys
 from multiprocessing import Pool
 from pathlib import Path
 
 import numpy as np
 
-SHARED = Path(__file__).resolve().parents[2] / "shared"
+# ../shared beside the checkout (or further up, for a worktree); MINIMU_SHARED overrides
+SHARED = Path(os.environ.get("MINIMU_SHARED") or next(
+    (d / "shared" for d in Path(__file__).resolve().parents if (d / "shared" / "tools").is_dir()),
+    Path(__file__).resolve().parents[2] / "shared"))
 
 
 def _tool():

@@ -68,7 +68,7 @@ class BoardConfig:
 _LSM303D = lsm303d.Lsm303dConfig()
 # The nearest equivalent of SPEC §1 on every version. v1 is the paper's; the others use BDU=1
 # (the paper's "continuous update" exists to be exact on v1 only; elsewhere no torn samples).
-VERSION_CONFIGS: dict[str, BoardConfig] = {
+PAPER_CONFIGS: dict[str, BoardConfig] = {
     "v0": BoardConfig(l3g.L3gConfig(100, 2000, bdu=True, chip="L3G4200D"),
                       lsm303.AccelConfig(400, 2, bdu=True, chip="LSM303DLH"),
                       lsm303.MagConfig(75, 5.6, chip="LSM303DLH")),          # no 220 Hz on the DLH (§2.3)
@@ -84,6 +84,12 @@ VERSION_CONFIGS: dict[str, BoardConfig] = {
     "v6": BoardConfig(lsm6.Lsm6GyroConfig(104, 2000, chip="LSM6DSO"),
                       lsm6.Lsm6AccelConfig(417, 2, chip="LSM6DSO"), lis3mdl.Lis3mdlConfig()),
 }
+
+ACCURACY_CONFIGS: dict[str, BoardConfig] = dict(PAPER_CONFIGS)
+# Selectable configuration profiles: "paper" (SPEC §1, the paper's settings) and "accuracy" (the default).
+PROFILES: dict[str, dict[str, BoardConfig]] = {"paper": PAPER_CONFIGS, "accuracy": ACCURACY_CONFIGS}
+DEFAULT_PROFILE = "accuracy"
+VERSION_CONFIGS: dict[str, BoardConfig] = PROFILES[DEFAULT_PROFILE]
 
 
 @dataclass

@@ -1,0 +1,295 @@
+"""Replay a recording of true physical signals through a simulated MinIMU-9 (issue 18).
+
+The recording (the CSV contract of `ahrs.replay`, any high rate, every sensor in every row) is
+taken as the truth the board feels. Each chip of the simulated board (`ahrs.sim`) samples it at its
+own seeded true rate (nominal × (1 + oscillator error)), through its configured bandwidth (a
+second-order low-pass standing in for the chip's digital filter), with datasheet noise, the
+residual errors a calibration leaves (`Residual`), and its configured range and resolution (the
+chip model's quantisation and clipping). The real drivers read it through the real `Sampler`, on
+the service's poll timing (`mavlink.unit.service` POLL_*), in fake time. Each delivered gyro
+sample gives one estimate, stamped with the *true* instant the chip sampled it, so it can be
+scored against the truth; `Result.at(t)` holds the newest estimate for any truth time.
+
+Layering: this is the unit's sample path on a simulated board, so it lives in `mavlink.unit`
+(which may use `ahrs.sim` and `ahrs.drivers`); it reads no file and writes none.
+"""
+from __future__ import annotations
+
+import bisect
+import math
+import random
+from dataclasses import dataclass, field
+from typing import Iterable, Sequence
+
+import numpy as np
+
+from ahrs.calibration.models import SensorModels
+from ahrs.clock import FakeClock
+from ahrs.drivers import minimu9
+from ahrs.fusion.base import OrientationFilter
+from ahrs.sim.board import SimBoard
+from ahrs.sim.errors import AccelErrors, ErrorModel, GyroErrors, MagErrors
+from ahrs.sim.motion import MotionState, Still
+from ahrs.sim.world import G_M_S2, World
+from ahrs.types import Vec3
+
+from .sampler import Sampler
+from .service import POLL_LEAD, POLL_RETRIES, POLL_RETRY
+
+DEG = math.pi / 180.0
+UT_PER_GAUSS = 100.0
+
+
+@dataclass(frozen=True)
+class Residual:
+    """What a calibration leaves behind (issue 18's figures), each drawn uniformly in ±limit."""
+    gyro_bias_rad_s: float = 0.3 * DEG
+    accel_bias_m_s2: float = 0.005 * G_M_S2           # ±5 mg
+    accel_scale: float = 0.005                        # ±0.5 %
+    hard_iron_gauss: float = 0.03                     # ±3 µT
+    oscillator: float = 0.03                          # ±3 % on each chip's output rate
+    poll_jitter_s: float = 200e-6                     # the host's scheduling latency, 0..this
+
+    @staticmethod
+    def none() -> "Residual":
+        return Residual(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+
+
+# ---- chip facts the replay needs beyond the register models (datasheet values) ----------------
+# Gyro bandwidth (Hz) by (ODR, CTRL_REG1 BW code): L3G4200D datasheet Table 21; L3GD20 Table 21
+# (95/190/380/760 Hz); L3GD20H Table 20 (100/200/400/800 Hz with LOW_ODR = 0).
+_L3G_BW = {100: (12.5, 25, 25, 25), 200: (12.5, 25, 50, 70), 400: (20, 25, 50, 110), 800: (30, 35, 50, 110),
+           95: (12.5, 25, 25, 25), 190: (12.5, 25, 50, 70), 380: (20, 25, 50, 100), 760: (30, 35, 50, 100)}
+# Noise densities (datasheet "rate noise density" / "acceleration noise density"): dps/√Hz, g/√Hz.
+_GYRO_DENSITY_DPS = {"L3G4200D": 0.03, "L3GD20": 0.03, "L3GD20H": 0.011, "LSM6DS33": 0.007, "LSM6DSO": 0.0038}
+_ACCEL_DENSITY_G = {"LSM303DLH": 220e-6, "LSM303DLM": 220e-6, "LSM303DLHC": 220e-6, "LSM303D": 150e-6,
+                    "LSM6DS33": 90e-6, "LSM6DSO": 70e-6}
+# Magnetometer RMS noise (gauss): LIS3MDL datasheet Table 2 (UHP, ±4..±16 G ≈ 3–4 mG); the
+# LSM303 family ≈ 5 mG at its low ranges (datasheets give resolution only; measured boards agree).
+_MAG_NOISE_GAUSS = {"LIS3MDL": 0.004, "LSM303D": 0.005, "LSM303DLH": 0.005, "LSM303DLM": 0.005,
+                    "LSM303DLHC": 0.005}
+
+
+def _odr(cfg, role: str) -> float:
+    if role == "accel":
+        return float(getattr(cfg, "odr_hz", None) or cfg.accel_odr_hz)
+    if role == "mag":
+        return float(getattr(cfg, "odr_hz", None) or cfg.mag_odr_hz)
+    return float(cfg.odr_hz)
+
+
+def bandwidth_hz(chip: str, role: str, cfg) -> float:
+    """The -3 dB bandwidth of the chip's output for configuration `cfg` (datasheet)."""
+    odr = _odr(cfg, role)
+    if role == "gyro" and chip.startswith("L3G"):
+        return float(_L3G_BW[int(odr)][cfg.bandwidth_code])
+    if role == "gyro":                                   # LSM6 gyro LPF1 default: about ODR/3
+        return odr / 3.0
+    if chip == "LSM303D" and role == "accel":            # ODR/2 digital filter behind the 773 Hz AA
+        return odr / 2.0
+    return odr / 2.0                                     # accel digital LPF and mag averaging: ODR/2
+
+
+def _lowpass(x: np.ndarray, fs_hz: float, fc_hz: float) -> np.ndarray:
+    """Second-order Butterworth low-pass (bilinear), run causally, started at the first value."""
+    if fc_hz >= 0.45 * fs_hz:
+        return x.copy()
+    k = math.tan(math.pi * fc_hz / fs_hz)
+    norm = 1.0 / (1.0 + math.sqrt(2.0) * k + k * k)
+    b0 = k * k * norm
+    b1, b2 = 2.0 * b0, b0
+    a1 = 2.0 * (k * k - 1.0) * norm
+    a2 = (1.0 - math.sqrt(2.0) * k + k * k) * norm
+    y = np.empty_like(x)
+    x1 = x2 = y1 = y2 = x[0]
+    for i in range(len(x)):
+        xi = x[i]
+        yi = b0 * xi + b1 * x1 + b2 * x2 - a1 * y1 - a2 * y2
+        x2, x1, y2, y1 = x1, xi, y1, yi
+        y[i] = yi
+    return y
+
+
+class _Signal:
+    """Linear interpolation of a recorded vector signal (held at the ends)."""
+
+    def __init__(self, t: Sequence[float], v: np.ndarray):
+        self.t = list(t)
+        self.v = [tuple(map(float, row)) for row in v]
+
+    def at(self, t_s: float) -> Vec3:
+        t = self.t
+        i = bisect.bisect_right(t, t_s)
+        if i <= 0:
+            return self.v[0]
+        if i >= len(t):
+            return self.v[-1]
+        t0, t1 = t[i - 1], t[i]
+        f = (t_s - t0) / (t1 - t0)
+        a, b = self.v[i - 1], self.v[i]
+        return (a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1]), a[2] + f * (b[2] - a[2]))
+
+
+class RecordedWorld(World):
+    """A World whose truth is a recording, band-limited per sensor as its chip's filter does."""
+
+    def __init__(self, t_s: np.ndarray, gyro: np.ndarray, accel: np.ndarray, mag_gauss: np.ndarray,
+                 bandwidths_hz: dict[str, float], errors: ErrorModel, seed: int):
+        super().__init__(Still(), errors, seed)
+        fs = (len(t_s) - 1) / (t_s[-1] - t_s[0])
+        filt = {name: np.stack([_lowpass(np.ascontiguousarray(v[:, i]), fs, bandwidths_hz[name])
+                                for i in range(3)], axis=1)
+                for name, v in (("gyro", gyro), ("accel", accel), ("mag", mag_gauss))}
+        self._gyro = _Signal(t_s, filt["gyro"])
+        self._accel = _Signal(t_s, filt["accel"])
+        self._mag = _Signal(t_s, filt["mag"])
+
+    def truth(self, t_s: float) -> MotionState:                # only the rate is used (gyro path)
+        return MotionState((1.0, 0.0, 0.0, 0.0), self._gyro.at(t_s))
+
+    def true_specific_force_m_s2(self, t_s: float) -> Vec3:
+        return self._accel.at(t_s)
+
+    def true_field_gauss(self, t_s: float) -> Vec3:
+        return self._mag.at(t_s)
+
+
+def residual_errors(res: Residual, version: str, seed: int, config: minimu9.BoardConfig) -> ErrorModel:
+    """The seeded calibration residual plus the datasheet noise of `version`'s chips at `config`."""
+    rng = random.Random(seed * 1_000_003 + 17)
+    u = lambda lim: tuple(rng.uniform(-lim, lim) for _ in range(3))   # noqa: E731
+    spec = minimu9.VERSIONS[version]
+    bw = {r: bandwidth_hz(getattr(spec, r)[0], r, getattr(config, r)) for r in ("gyro", "accel", "mag")}
+    enbw = math.pi / 2.0                                 # noise bandwidth of a 2nd-order low-pass
+    g_noise = _GYRO_DENSITY_DPS[spec.gyro[0]] * DEG * math.sqrt(bw["gyro"] * enbw)
+    a_noise = _ACCEL_DENSITY_G[spec.accel[0]] * G_M_S2 * math.sqrt(bw["accel"] * enbw)
+    return ErrorModel(
+        accel=AccelErrors(bias_m_s2=u(res.accel_bias_m_s2), scale=tuple(1.0 + x for x in u(res.accel_scale)),
+                          noise_m_s2=a_noise),
+        gyro=GyroErrors(bias_rad_s=u(res.gyro_bias_rad_s), noise_rad_s=g_noise),
+        mag=MagErrors(hard_iron_gauss=u(res.hard_iron_gauss), noise_gauss=_MAG_NOISE_GAUSS[spec.mag[0]]))
+
+
+class _Tap:
+    """Passes every update to the filter and keeps what the filter saw and said per gyro sample."""
+
+    def __init__(self, filt: OrientationFilter):
+        self.filter = filt
+        self.name = getattr(filt, "name", "filter")
+        self.acc: Vec3 | None = None
+        self.mag: Vec3 | None = None
+        self.rows: list[tuple] = []          # (t stamp, gyro, accel held, mag held, q)
+
+    def update(self, t_s, gyro_rad_s, accel_m_s2, mag_gauss) -> None:
+        self.filter.update(t_s, gyro_rad_s, accel_m_s2, mag_gauss)
+        if accel_m_s2 is not None:
+            self.acc = accel_m_s2
+        if mag_gauss is not None:
+            self.mag = mag_gauss
+        if gyro_rad_s is not None:
+            self.rows.append((t_s, gyro_rad_s, self.acc, self.mag, self.filter.estimate().q_ned_sensor))
+
+    def estimate(self):
+        return self.filter.estimate()
+
+    def reset(self) -> None:
+        self.filter.reset()
+
+
+@dataclass
+class Result:
+    """One estimate per delivered gyro sample: true instants, driver stamps, what the filter saw."""
+    t_true_s: np.ndarray
+    t_stamp_s: np.ndarray
+    gyro_rad_s: np.ndarray
+    accel_m_s2: np.ndarray
+    mag_gauss: np.ndarray
+    q_ned_sensor: np.ndarray
+    rates_hz: dict[str, float] = field(default_factory=dict)   # true output rates
+
+    def at(self, t_s: np.ndarray, q: np.ndarray | None = None) -> np.ndarray:
+        """The newest estimate (or row of `q`) whose true instant is at or before each of `t_s`;
+        the identity before the first."""
+        q = self.q_ned_sensor if q is None else q
+        idx = np.searchsorted(self.t_true_s, t_s, side="right") - 1
+        out = np.tile(np.array([1.0, 0.0, 0.0, 0.0]), (len(t_s), 1))
+        ok = idx >= 0
+        out[ok] = q[idx[ok]]
+        return out
+
+
+def replay_board(t_s: Iterable[float], gyro_rad_s: np.ndarray, accel_m_s2: np.ndarray, mag_gauss: np.ndarray,
+                 filt: OrientationFilter, version: str = "v5", config: minimu9.BoardConfig | None = None,
+                 seed: int = 0, residual: Residual = Residual()) -> Result:
+    """Run the recording through simulated board `version` read by the real drivers; see the module."""
+    t = np.asarray(list(t_s), float)
+    if len(t) < 2 or not np.all(np.diff(t) > 0):
+        raise ValueError("the recording needs at least two rows with increasing time")
+    config = config or minimu9.VERSION_CONFIGS[version]
+    spec = minimu9.VERSIONS[version]
+    errors = residual_errors(residual, version, seed, config)
+    bws = {r: bandwidth_hz(getattr(spec, r)[0], r, getattr(config, r)) for r in ("gyro", "accel", "mag")}
+    world = RecordedWorld(t, np.asarray(gyro_rad_s, float), np.asarray(accel_m_s2, float),
+                          np.asarray(mag_gauss, float), bws, errors, seed)
+    clock = FakeClock(float(t[0]))
+    sim = SimBoard(clock, Still(), errors, seed=seed, version=version)
+    sim.world = world
+    rng = random.Random(seed * 7 + 3)
+    true_rates: dict[str, float] = {}
+    produced: list[float] = []
+    for role in ("gyro", "accel", "mag"):
+        chip = sim.chip(role)
+        chip.world = world
+        if getattr(chip, "_replay_rate", None) is None:      # one oscillator per chip, all its streams
+            chip._replay_rate = 1.0 + rng.uniform(-residual.oscillator, residual.oscillator)
+            for stream in chip.streams:
+                stream.odr_hz = _scaled(stream.odr_hz, chip._replay_rate)
+        true_rates[role] = _odr(getattr(config, role), role) * chip._replay_rate
+    gstream = getattr(sim.gyro, "gyro")
+    make = gstream.make
+
+    def recorded_make(t_sample_s, faults, _make=make):
+        produced.append(t_sample_s)
+        return _make(t_sample_s, faults)
+    gstream.make = recorded_make
+
+    board = minimu9.open_board(sim.bus, clock, version, config)
+    tap = _Tap(filt)
+    sampler = Sampler(board, tap, SensorModels(), clock)
+    period = sampler.period_s
+    t_end = float(t[-1])
+    stamps: list[float] = []
+    empty = 0
+    next_poll = clock.now_s()
+    while next_poll <= t_end:
+        clock.set(max(clock.now_s(), next_poll + rng.uniform(0.0, residual.poll_jitter_s)))
+        before = len(tap.rows)
+        n = sampler.poll(gyro_first=empty < POLL_RETRIES)
+        got = len(tap.rows) - before
+        if got:
+            if got > len(produced):
+                raise RuntimeError("more gyro samples delivered than the chip produced")
+            stamps.extend(produced[-got:])
+        if n:
+            empty = 0
+            next_poll = clock.now_s() + POLL_LEAD * period
+        else:
+            empty += 1
+            next_poll = clock.now_s() + (POLL_RETRY if empty <= POLL_RETRIES else 1.0) * period
+    rows = tap.rows
+    nan3 = (math.nan, math.nan, math.nan)
+    return Result(
+        t_true_s=np.array(stamps, float),
+        t_stamp_s=np.array([r[0] for r in rows], float),
+        gyro_rad_s=np.array([r[1] for r in rows], float).reshape(-1, 3),
+        accel_m_s2=np.array([r[2] or nan3 for r in rows], float).reshape(-1, 3),
+        mag_gauss=np.array([r[3] or nan3 for r in rows], float).reshape(-1, 3),
+        q_ned_sensor=np.array([r[4] for r in rows], float).reshape(-1, 4),
+        rates_hz=true_rates)
+
+
+def _scaled(odr_fn, factor: float):
+    def odr_hz():
+        v = odr_fn()
+        return None if v is None else v * factor
+    return odr_hz
