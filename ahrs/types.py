@@ -46,5 +46,7 @@ class Estimate:
     q_ned_sensor: Quat
     rate_rad_s: Vec3               # bias-corrected angular rate, sensor frame
     converged: bool = True
-    accel_ignored: bool = False
-    mag_ignored: bool = False
+    accel_ignored: bool = False    # the newest accelerometer sample was not trusted (saturated, absurd)
+    mag_ignored: bool = False      # the newest magnetometer sample was not used (disturbance, absurd)
+    rejected: int = 0              # samples dropped so far: non-finite, absurd, time not increasing
+    dt_clamped: int = 0            # sample gaps longer than the filter's max_dt_s so far

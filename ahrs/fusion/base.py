@@ -14,8 +14,9 @@ class OrientationFilter(Protocol):
     name: str
 
     def update(self, t_s: float, gyro_rad_s: Vec3 | None, accel_m_s2: Vec3 | None,
-               mag: Vec3 | None) -> None:
-        """Feed the sensor values taken at `t_s` (sensor frame; mag in any consistent unit)."""
+               mag_gauss: Vec3 | None) -> None:
+        """Feed the sensor values taken at `t_s` (sensor frame; the filters work in any consistent
+        magnetometer unit, the unit feeds gauss). Bad samples are dropped and counted, never raised."""
         ...
 
     def estimate(self) -> Estimate:
@@ -26,6 +27,7 @@ class OrientationFilter(Protocol):
         """Forget the state; the next samples start the filter again from rest."""
         ...
 
+    # Optional: `set_ranges(gyro_rad_s, accel_m_s2)` — the configured full scales (saturation).
     # Optional: `recalibrated(sensors: Iterable[str])` — a sensor's calibration changed ("gyro",
     # "accel", "mag"); forget what was learned from the old one. Callers fall back to reset().
 

@@ -32,6 +32,7 @@ from dataclasses import dataclass
 
 from .. import quat
 from ..types import Estimate, Quat, Vec3
+from .guard import SampleGuard
 
 BODY_FROM_SENSOR: Quat = (0.0, 1.0, 0.0, 0.0)      # 180° about X: FRD body of a flat board
 TWO_PI = 2.0 * math.pi
@@ -100,8 +101,8 @@ def horizontal_field(m: Vec3, roll_rad: float, pitch_rad: float, compensate: boo
     return bx * ct + (by * sp + bz * cp) * st, by * cp - bz * sp
 
 
-def mag_azimuth_rad(m: Vec3, roll_rad: float, pitch_rad: float, compensate: bool = True) -> float:
-    """Azimuth of the magnetometer (rad, 0..2π), Table III on eq. 14–15's horizontal field."""
+def field_azimuth_rad(m: Vec3, roll_rad: float, pitch_rad: float, compensate: bool = True) -> float:
+    """Azimuth of the field vector `m` (rad, 0..2π), Table III on eq. 14–15's horizontal field."""
     xh, yh = horizontal_field(m, roll_rad, pitch_rad, compensate)
     return math.radians(azimuth_table_iii_deg(xh, yh))
 
@@ -117,7 +118,12 @@ class PaperFilter:
 
     def __init__(self, settings: PaperSettings | None = None):
         self.settings = settings or PaperSettings()
+        self._guard = SampleGuard()
         self.reset()
+
+    def set_ranges(self, gyro_rad_s: float | None = None, accel_m_s2: float | None = None) -> None:
+        """The board's configured full scales: a saturated accelerometer sample gives no tilt."""
+        self._guard.set_ranges(gyro_rad_s, accel_m_s2)
 
     def reset(self) -> None:
         self._angles = [0.0, 0.0, 0.0]            # fused roll, pitch, yaw (rad)
@@ -129,21 +135,25 @@ class PaperFilter:
         self._t_gyro: float | None = None
         self._tilt_started = False
         self._yaw_started = False
-        self._dt_clamped = False
+        self._dt_clamped = 0
+        self._guard.reset()
 
     def update(self, t_s: float, gyro_rad_s: Vec3 | None, accel_m_s2: Vec3 | None,
-               mag: Vec3 | None) -> None:
+               mag_gauss: Vec3 | None) -> None:
         s = self.settings
-        self._t_s = t_s
+        # non-finite, absurd, out-of-order and saturated samples never reach eq. 10-16 (guard.py)
+        gyro_rad_s, accel_m_s2, mag_gauss = self._guard.check(t_s, gyro_rad_s, accel_m_s2, mag_gauss)
+        if gyro_rad_s is None and accel_m_s2 is None and mag_gauss is None:
+            return
+        self._t_s = max(self._t_s, t_s) if self._t_gyro is not None or self._tilt_started else t_s
         if gyro_rad_s is not None:
             if self._t_gyro is None:
                 dt = 0.0
             else:
                 dt = t_s - self._t_gyro
                 if dt > s.max_dt_s:
-                    dt, self._dt_clamped = s.max_dt_s, True
-                elif dt < 0.0:
-                    dt = 0.0
+                    dt = s.max_dt_s
+                    self._dt_clamped += 1
             self._t_gyro = t_s
             p, q, r = gyro_rad_s[0], -gyro_rad_s[1], -gyro_rad_s[2]      # FRD body rates
             if s.drift_threshold:                                        # eq. 8
@@ -170,8 +180,8 @@ class PaperFilter:
                 p2 = 1.0 - s.p1
                 a[0] = _wrap(a[0] + p2 * _wrap(roll - a[0]))
                 a[1] = a[1] + p2 * (pitch - a[1])
-        if mag is not None and self._tilt_started:
-            az = mag_azimuth_rad(mag, self._angles[0], self._angles[1], s.tilt_compensation)
+        if mag_gauss is not None and self._tilt_started:
+            az = field_azimuth_rad(mag_gauss, self._angles[0], self._angles[1], s.tilt_compensation)
             self._mag_azimuth = az
             a = self._angles
             if not self._yaw_started:
@@ -198,12 +208,13 @@ class PaperFilter:
         return self._accel_angles
 
     @property
-    def mag_azimuth_rad(self) -> float | None:
+    def last_mag_azimuth_rad(self) -> float | None:
         """The latest magnetometer azimuth (Table III, tilt-compensated if set), 0..2π."""
         return self._mag_azimuth
 
     @property
-    def dt_clamped(self) -> bool:
+    def dt_clamped(self) -> int:
+        """How many gyro gaps longer than max_dt_s were clamped."""
         return self._dt_clamped
 
     def q_ned_sensor(self) -> Quat:
@@ -212,4 +223,5 @@ class PaperFilter:
 
     def estimate(self) -> Estimate:
         return Estimate(t_s=self._t_s, q_ned_sensor=self.q_ned_sensor(), rate_rad_s=self._rate,
-                        converged=self._tilt_started)
+                        converged=self._tilt_started, accel_ignored=self._guard.accel_ignored,
+                        rejected=self._guard.rejected, dt_clamped=self._dt_clamped)

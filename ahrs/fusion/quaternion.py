@@ -25,13 +25,16 @@ Kalman filter): at rest (gyro and accelerometer close to their low-passed values
 `rest_min_s`) the bias follows the low-passed gyro, averaged in blocks that count only once the rest has lasted one block longer; in
 motion the inclination correction rate is compared with the low-passed R·b̂ and LP(R) (the same
 Butterworth as the accelerometer), which keeps the horizontal bias observable while the board
-turns (`tau_bias_s`). Optionally (`tau_bias_mag_s`, off by default) undisturbed heading
-corrections feed the vertical bias. The bias is clipped to `bias_max_rad_s`.
+turns (`tau_bias_s`). The bias is clipped to `bias_max_rad_s`.
+
+Every sample first passes `guard.SampleGuard`: non-finite, absurd or out-of-order samples are
+dropped and counted (`Estimate.rejected`), so no update runs with dt <= 0; an accelerometer sample
+at its full scale (`set_ranges`) is not trusted (`Estimate.accel_ignored`).
 
 Start: the first accelerometer sample sets the inclination and the first magnetometer sample the
 heading; both are then averaged (growing window) until their time constants are reached, so the
-filter starts clean from rest. The state is relative to magnetic north; `declination.py` turns it
-into true north. Plain floats and inlined algebra: this runs per sample in CPython.
+filter starts clean from rest. The state is relative to magnetic north; `ahrs.frames.true_north`
+turns it into true north (MAG_DECL). Plain floats and inlined algebra: this runs per sample in CPython.
 """
 from __future__ import annotations
 
@@ -40,6 +43,7 @@ from typing import Iterable
 from dataclasses import dataclass
 
 from ..types import Estimate, Quat, Vec3
+from .guard import SampleGuard
 
 SQRT2 = math.sqrt(2.0)
 TWO_PI = 2.0 * math.pi
@@ -53,7 +57,6 @@ class QuaternionSettings:
     tau_accel_s: float = 3.0              # accelerometer low-pass in the quasi-inertial frame
     tau_mag_s: float = 15.0               # heading correction time constant
     tau_bias_s: float = 20.0              # motion bias estimation from inclination (0 = off)
-    tau_bias_mag_s: float = 0.0           # ... and from heading corrections (0 = off)
     bias_max_rad_s: float = math.radians(2.0)
     rest_tau_s: float = 0.5               # low-pass used by the rest detector
     rest_min_s: float = 1.5               # quiet this long = at rest
@@ -79,7 +82,7 @@ class QuaternionSettings:
         for name in ("tau_accel_s", "tau_mag_s", "rest_tau_s", "mag_ref_tau_s", "max_dt_s", "rest_commit_s"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)!r}")
-        for name in ("tau_bias_s", "tau_bias_mag_s", "bias_max_rad_s", "rest_min_s", "rest_gyro_th_rad_s",
+        for name in ("tau_bias_s", "bias_max_rad_s", "rest_min_s", "rest_gyro_th_rad_s",
                      "rest_accel_th_m_s2", "rest_bias_tau_s", "mag_norm_th", "mag_dip_th_rad",
                      "mag_current_tau_s", "mag_min_undisturbed_s", "mag_reject_max_s", "mag_new_s",
                      "mag_new_first_s", "mag_new_min_rate_rad_s"):
@@ -110,7 +113,12 @@ class QuaternionFilter:
 
     def __init__(self, settings: QuaternionSettings | None = None):
         self.settings = settings or QuaternionSettings()
+        self._guard = SampleGuard()
         self.reset()
+
+    def set_ranges(self, gyro_rad_s: float | None = None, accel_m_s2: float | None = None) -> None:
+        """The board's configured full scales: samples at them are saturated (see `guard`)."""
+        self._guard.set_ranges(gyro_rad_s, accel_m_s2)
 
     # ---- state --------------------------------------------------------------------------------
     def reset(self) -> None:
@@ -121,10 +129,12 @@ class QuaternionFilter:
         self._bias: Vec3 = (0.0, 0.0, 0.0)
         self._rate: Vec3 = (0.0, 0.0, 0.0)
         self._t_s = 0.0
+        self._fed = False                            # any sample accepted yet
         self._t_gyro: float | None = None
         self._t_acc: float | None = None
         self._t_mag: float | None = None
-        self._dt_clamped = False
+        self._dt_clamped = 0
+        self._guard.reset()
         # accelerometer low-pass in I: growing-window mean until tau, then Butterworth (DF2T)
         self._acc_n = 0
         self._acc_init_s = 0.0
@@ -196,21 +206,25 @@ class QuaternionFilter:
 
     # ---- update -------------------------------------------------------------------------------
     def update(self, t_s: float, gyro_rad_s: Vec3 | None, accel_m_s2: Vec3 | None,
-               mag: Vec3 | None) -> None:
-        self._t_s = t_s
+               mag_gauss: Vec3 | None) -> None:
+        gyro_rad_s, accel_m_s2, mag_gauss = self._guard.check(t_s, gyro_rad_s, accel_m_s2, mag_gauss)
+        if gyro_rad_s is None and accel_m_s2 is None and mag_gauss is None:
+            return
+        if t_s > self._t_s or not self._fed:
+            self._t_s, self._fed = t_s, True
         if gyro_rad_s is not None:
             self._update_gyro(t_s, gyro_rad_s)
         if accel_m_s2 is not None:
             self._update_accel(t_s, accel_m_s2)
-        if mag is not None and self._started:
-            self._update_mag(t_s, mag)
+        if mag_gauss is not None and self._started:
+            self._update_mag(t_s, mag_gauss)
 
     def _dt(self, t_s: float, last: float | None) -> float:
         if last is None:
             return 0.0
         dt = t_s - last
         if dt > self.settings.max_dt_s:
-            self._dt_clamped = True
+            self._dt_clamped += 1
             return self.settings.max_dt_s
         return dt if dt > 0.0 else 0.0
 
@@ -414,21 +428,6 @@ class QuaternionFilter:
         bz += k * (l02 * e0 + l12 * e1)
         self._bias = (min(max(bx, -lim), lim), min(max(by, -lim), lim), min(max(bz, -lim), lim))
 
-    def _bias_step(self, cx: float, cy: float, cz: float, k: float) -> None:
-        """Integral bias update from a correction rotation vector (rad) in E' (Mahony-style)."""
-        s = self.settings
-        q = _mul(self._qa, self._qg)
-        w, x, y, z = q[0], -q[1], -q[2], -q[3]            # conj: E' -> sensor
-        tx = 2.0 * (y * cz - z * cy)
-        ty = 2.0 * (z * cx - x * cz)
-        tz = 2.0 * (x * cy - y * cx)
-        lim = s.bias_max_rad_s
-        bx, by, bz = self._bias
-        bx -= k * (cx + w * tx + (y * tz - z * ty))
-        by -= k * (cy + w * ty + (z * tx - x * tz))
-        bz -= k * (cz + w * tz + (x * ty - y * tx))
-        self._bias = (min(max(bx, -lim), lim), min(max(by, -lim), lim), min(max(bz, -lim), lim))
-
     def _update_mag(self, t_s: float, m: Vec3) -> None:
         s = self.settings
         dt = self._dt(t_s, self._t_mag)
@@ -465,9 +464,6 @@ class QuaternionFilter:
         self._mag_n = n
         if n * self._k_mag < 1.0:                # start: growing-window mean of the heading
             k = 1.0 / n
-            init = True
-        else:
-            init = False
         step = k * dis
         d = self._delta + step
         if d > math.pi:
@@ -476,8 +472,6 @@ class QuaternionFilter:
             d += TWO_PI
         self._delta = d
         self._cd, self._sd = math.cos(0.5 * d), math.sin(0.5 * d)
-        if s.tau_bias_mag_s > 0 and not self._rest and not init and not self._mag_ignored and not self._mag_disturbed:
-            self._bias_step(0.0, 0.0, step, 1.0 / s.tau_bias_mag_s)
 
     def _mag_disturbance(self, dt: float, norm: float, dip: float, k: float) -> float:
         """Norm/dip test against a learned reference (as VQF); returns the heading gain to use."""
@@ -552,7 +546,8 @@ class QuaternionFilter:
     def estimate(self) -> Estimate:
         return Estimate(t_s=self._t_s, q_ned_sensor=self.q_ned_sensor(), rate_rad_s=self._rate,
                         converged=self._started and self._acc_init_s >= self.settings.tau_accel_s,
-                        accel_ignored=False, mag_ignored=self._mag_ignored)
+                        accel_ignored=self._guard.accel_ignored, mag_ignored=self._mag_ignored,
+                        rejected=self._guard.rejected, dt_clamped=self._dt_clamped)
 
     @property
     def bias_rad_s(self) -> Vec3:
@@ -568,8 +563,8 @@ class QuaternionFilter:
         return self._mag_disturbed
 
     @property
-    def dt_clamped(self) -> bool:
-        """True once a sample gap longer than max_dt_s was clamped."""
+    def dt_clamped(self) -> int:
+        """How many sample gaps longer than max_dt_s were clamped."""
         return self._dt_clamped
 
 

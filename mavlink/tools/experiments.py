@@ -16,7 +16,7 @@ from ahrs import quat
 from ahrs.clock import FakeClock
 from ahrs.drivers.minimu9 import open_board
 from ahrs.fusion import make_filter
-from ahrs.fusion.paper import accel_pitch_rad, accel_roll_rad, mag_azimuth_rad
+from ahrs.fusion.paper import accel_pitch_rad, accel_roll_rad, field_azimuth_rad
 from ahrs.sim.board import SimBoard
 from ahrs.sim.errors import AccelErrors, ErrorModel, GyroErrors, MagErrors
 from ahrs.sim.motion import Rest, Script, Turn
@@ -166,8 +166,8 @@ def _tilt_figure(number: int, axis, seed: int) -> FigureData:
         if abs(pitch) > math.radians(80.0):
             continue                                     # the azimuth itself is undefined near ±90°
         t.append(ti)
-        comp.append(math.degrees(mag_azimuth_rad(m, roll, pitch, True)))
-        raw.append(math.degrees(mag_azimuth_rad(m, roll, pitch, False)))
+        comp.append(math.degrees(field_azimuth_rad(m, roll, pitch, True)))
+        raw.append(math.degrees(field_azimuth_rad(m, roll, pitch, False)))
         tilt.append(math.degrees(pitch if axis == Y else roll))
     comp_err = max(abs(wrap_deg(c - 290.0)) for c in comp)
     raw_err = max(abs(wrap_deg(r - 290.0)) for r in raw)
@@ -203,12 +203,12 @@ def figure_6(seed: int = 25) -> FigureData:
     for ti, g, a, m, q in zip(run.t_s, run.gyro, run.accel, run.mag, run.q_true):
         paper.update(ti, g, a, m)
         default.update(ti, g, a, m)
-        if m is None or paper.mag_azimuth_rad is None:
+        if m is None or paper.last_mag_azimuth_rad is None:
             continue
         t.append(ti)
         yaw_true.append(body_euler_deg(q)[2])
         gyro.append(wrap_deg(math.degrees(paper.gyro_angles_rad[2])))
-        mag.append(wrap_deg(math.degrees(paper.mag_azimuth_rad)))
+        mag.append(wrap_deg(math.degrees(paper.last_mag_azimuth_rad)))
         fused.append(wrap_deg(math.degrees(paper.angles_rad[2])))
         best.append(body_euler_deg(default.estimate().q_ned_sensor)[2])
 

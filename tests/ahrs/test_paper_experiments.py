@@ -15,7 +15,7 @@ import pytest
 from ahrs import quat
 from ahrs.clock import FakeClock
 from ahrs.fusion.base import make_filter
-from ahrs.fusion.paper import (accel_pitch_rad, accel_roll_one_axis_rad, accel_roll_rad, mag_azimuth_rad)
+from ahrs.fusion.paper import (accel_pitch_rad, accel_roll_one_axis_rad, accel_roll_rad, field_azimuth_rad)
 from ahrs.sim.motion import Rest, Script, Turn
 
 try:
@@ -151,8 +151,8 @@ def test_figures4_5_azimuth_held_only_with_tilt_compensation(tilt_run):
         roll, pitch = accel_roll_rad(a), accel_pitch_rad(a)
         if abs(pitch) > math.radians(80.0):
             continue                     # near ±90° pitch the azimuth itself is undefined
-        comp.append(math.degrees(mag_azimuth_rad(m, roll, pitch, True)))
-        raw.append(math.degrees(mag_azimuth_rad(m, roll, pitch, False)))
+        comp.append(math.degrees(field_azimuth_rad(m, roll, pitch, True)))
+        raw.append(math.degrees(field_azimuth_rad(m, roll, pitch, False)))
     assert len(comp) > 500
     assert max(abs(wrap_deg(c - 290.0)) for c in comp) < 4.0           # compensated: stays near 290°
     assert max(abs(wrap_deg(r - 290.0)) for r in raw) > 30.0           # uncompensated: wanders off
@@ -177,7 +177,7 @@ def test_figures4_5_azimuth_convention_is_clockwise_from_north():
         m_ned = (20.0, 0.0, 40.0)
         a = quat.rotate(quat.conj(q), g_ned)
         m = quat.rotate(quat.conj(q), m_ned)
-        got = math.degrees(mag_azimuth_rad(m, accel_roll_rad(a), accel_pitch_rad(a)))
+        got = math.degrees(field_azimuth_rad(m, accel_roll_rad(a), accel_pitch_rad(a)))
         assert abs(wrap_deg(got - az)) < 1e-9
 
 
@@ -202,7 +202,7 @@ def test_figure6_fused_azimuth_between_drifting_gyro_and_noisy_magnetometer():
             continue
         yaw_true = body_euler_deg(qt)[2]
         e_gyro.append(wrap_deg(math.degrees(f.gyro_angles_rad[2]) - yaw_true))
-        e_mag.append(wrap_deg(math.degrees(f.mag_azimuth_rad) - yaw_true))
+        e_mag.append(wrap_deg(math.degrees(f.last_mag_azimuth_rad) - yaw_true))
         e_fused.append(wrap_deg(math.degrees(f.angles_rad[2]) - yaw_true))
         e_default.append(heading_error_deg(d.estimate().q_ned_sensor, qt))
 

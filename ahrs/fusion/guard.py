@@ -1,0 +1,98 @@
+"""What every filter does to a sample before trusting it (issue 16 part 4, issue 18 part 3).
+
+- Non-finite or absurd values (beyond any MinIMU-9 chip: |ω| > 100 rad/s on an axis, |f| > 50 g,
+  a zero or > 1e4 magnetometer norm in any unit) are dropped and counted (`rejected`).
+- A time that is not finite, or not later than that sensor's previous accepted sample (zero or
+  negative dt, a sample out of order), drops that sensor's sample and counts it, so no update
+  ever runs with a degenerate dt.
+- A sample at the configured full scale (`set_ranges`) is saturated: the true value is somewhere
+  beyond it. An accelerometer sample with any axis at ≥ 98 % of its range is not trusted (the
+  filter skips it and says `accel_ignored`); a saturated gyro sample is kept (there is nothing
+  better to integrate) and counted in `gyro_saturated`.
+"""
+from __future__ import annotations
+
+import math
+
+from ..types import Vec3
+
+GYRO_ABSURD_RAD_S = 100.0            # ~5700 °/s: twice the widest gyro range on any version
+ACCEL_ABSURD_M_S2 = 50.0 * 9.80665   # 50 g: three times the widest accelerometer range
+MAG_ABSURD = 1e4                     # in any unit (gauss ~0.5, µT ~50, mgauss ~500 for the earth)
+SATURATED_FRACTION = 0.98            # a reading this close to full scale is clipped
+
+
+def _finite3(v) -> bool:
+    try:
+        return len(v) == 3 and math.isfinite(v[0]) and math.isfinite(v[1]) and math.isfinite(v[2])
+    except TypeError:
+        return False
+
+
+class SampleGuard:
+    """Per-sensor last times, the full scales and the counters; `check()` cleans one call."""
+
+    def __init__(self):
+        self.gyro_clip_rad_s = math.inf
+        self.accel_clip_m_s2 = math.inf
+        self.reset()
+
+    def reset(self) -> None:
+        self.last = {"gyro": -math.inf, "accel": -math.inf, "mag": -math.inf}
+        self.rejected = 0
+        self.gyro_saturated = 0
+        self.accel_saturated = 0
+        self.accel_ignored = False
+
+    def set_ranges(self, gyro_rad_s: float | None = None, accel_m_s2: float | None = None) -> None:
+        """The configured full scales (per axis); None or inf = unknown (no saturation test)."""
+        if gyro_rad_s is not None:
+            self.gyro_clip_rad_s = SATURATED_FRACTION * gyro_rad_s if gyro_rad_s > 0 else math.inf
+        if accel_m_s2 is not None:
+            self.accel_clip_m_s2 = SATURATED_FRACTION * accel_m_s2 if accel_m_s2 > 0 else math.inf
+
+    def _time_ok(self, name: str, t_s: float) -> bool:
+        if t_s > self.last[name]:
+            self.last[name] = t_s
+            return True
+        self.rejected += 1
+        return False
+
+    def check(self, t_s: float, gyro: Vec3 | None, accel: Vec3 | None,
+              mag: Vec3 | None) -> tuple[Vec3 | None, Vec3 | None, Vec3 | None]:
+        """(gyro, accel, mag) with every sample that must not reach the filter replaced by None."""
+        try:
+            t_ok = math.isfinite(t_s)
+        except TypeError:
+            t_ok = False
+        if not t_ok:
+            self.rejected += sum(v is not None for v in (gyro, accel, mag))
+            return None, None, None
+        if gyro is not None:
+            if not _finite3(gyro) or max(abs(gyro[0]), abs(gyro[1]), abs(gyro[2])) > GYRO_ABSURD_RAD_S:
+                self.rejected += 1
+                gyro = None
+            elif not self._time_ok("gyro", t_s):
+                gyro = None
+            elif max(abs(gyro[0]), abs(gyro[1]), abs(gyro[2])) >= self.gyro_clip_rad_s:
+                self.gyro_saturated += 1
+        if accel is not None:
+            self.accel_ignored = False
+            if not _finite3(accel) or math.sqrt(accel[0] ** 2 + accel[1] ** 2 + accel[2] ** 2) > ACCEL_ABSURD_M_S2:
+                self.rejected += 1
+                self.accel_ignored = True
+                accel = None
+            elif not self._time_ok("accel", t_s):
+                accel = None
+            elif max(abs(accel[0]), abs(accel[1]), abs(accel[2])) >= self.accel_clip_m_s2:
+                self.accel_saturated += 1
+                self.accel_ignored = True
+                accel = None
+        if mag is not None:
+            n = math.sqrt(mag[0] ** 2 + mag[1] ** 2 + mag[2] ** 2) if _finite3(mag) else math.nan
+            if not 0.0 < n <= MAG_ABSURD:
+                self.rejected += 1
+                mag = None
+            elif not self._time_ok("mag", t_s):
+                mag = None
+        return gyro, accel, mag
