@@ -4,7 +4,9 @@
   a zero or > 1e4 magnetometer norm in any unit) are dropped and counted (`rejected`).
 - A time that is not finite, or not later than that sensor's previous accepted sample (zero or
   negative dt, a sample out of order), drops that sensor's sample and counts it, so no update
-  ever runs with a degenerate dt.
+  ever runs with a degenerate dt. After RESYNC_SAMPLES such samples in a row the new timeline is
+  taken (one bogus future time cannot freeze a sensor for ever); that sample is marked in
+  `resynced` and the filter restarts that sensor's dt from it.
 - A sample at the configured full scale (`set_ranges`) is saturated: the true value is somewhere
   beyond it. An accelerometer sample with any axis at ≥ 98 % of its range is not trusted (the
   filter skips it and says `accel_ignored`); a saturated gyro sample is kept (there is nothing
@@ -20,6 +22,7 @@ GYRO_ABSURD_RAD_S = 100.0            # ~5700 °/s: twice the widest gyro range o
 ACCEL_ABSURD_M_S2 = 50.0 * 9.80665   # 50 g: three times the widest accelerometer range
 MAG_ABSURD = 1e4                     # in any unit (gauss ~0.5, µT ~50, mgauss ~500 for the earth)
 SATURATED_FRACTION = 0.98            # a reading this close to full scale is clipped
+RESYNC_SAMPLES = 50                  # this many samples in a row "from the past": the clock jumped
 
 
 def _finite3(v) -> bool:
@@ -39,6 +42,8 @@ class SampleGuard:
 
     def reset(self) -> None:
         self.last = {"gyro": -math.inf, "accel": -math.inf, "mag": -math.inf}
+        self._behind = {"gyro": 0, "accel": 0, "mag": 0}
+        self.resynced: set[str] = set()                # sensors whose timeline restarted this call
         self.rejected = 0
         self.gyro_saturated = 0
         self.accel_saturated = 0
@@ -54,6 +59,13 @@ class SampleGuard:
     def _time_ok(self, name: str, t_s: float) -> bool:
         if t_s > self.last[name]:
             self.last[name] = t_s
+            self._behind[name] = 0
+            return True
+        self._behind[name] += 1
+        if self._behind[name] >= RESYNC_SAMPLES:
+            self.last[name] = t_s
+            self._behind[name] = 0
+            self.resynced.add(name)
             return True
         self.rejected += 1
         return False
@@ -61,6 +73,8 @@ class SampleGuard:
     def check(self, t_s: float, gyro: Vec3 | None, accel: Vec3 | None,
               mag: Vec3 | None) -> tuple[Vec3 | None, Vec3 | None, Vec3 | None]:
         """(gyro, accel, mag) with every sample that must not reach the filter replaced by None."""
+        if self.resynced:
+            self.resynced = set()
         try:
             t_ok = math.isfinite(t_s)
         except TypeError:
@@ -78,7 +92,7 @@ class SampleGuard:
                 self.gyro_saturated += 1
         if accel is not None:
             self.accel_ignored = False
-            if not _finite3(accel) or math.sqrt(accel[0] ** 2 + accel[1] ** 2 + accel[2] ** 2) > ACCEL_ABSURD_M_S2:
+            if not _finite3(accel) or math.hypot(*accel) > ACCEL_ABSURD_M_S2:
                 self.rejected += 1
                 self.accel_ignored = True
                 accel = None
@@ -89,10 +103,26 @@ class SampleGuard:
                 self.accel_ignored = True
                 accel = None
         if mag is not None:
-            n = math.sqrt(mag[0] ** 2 + mag[1] ** 2 + mag[2] ** 2) if _finite3(mag) else math.nan
+            n = math.hypot(*mag) if _finite3(mag) else math.nan     # hypot: no overflow
             if not 0.0 < n <= MAG_ABSURD:
                 self.rejected += 1
                 mag = None
             elif not self._time_ok("mag", t_s):
                 mag = None
         return gyro, accel, mag
+
+
+def full_scales(board_config) -> tuple[float | None, float | None]:
+    """(gyro rad/s, accelerometer m/s²) full scales of a board configuration (the drivers' config
+    dataclasses: `range_dps`, `range_g` or `accel_range_g`); None where it does not say."""
+    g = getattr(getattr(board_config, "gyro", None), "range_dps", None)
+    acc = getattr(board_config, "accel", None)
+    a = getattr(acc, "range_g", None) or getattr(acc, "accel_range_g", None)
+    return (math.radians(g) if g else None, a * 9.80665 if a else None)
+
+
+def tell_ranges(filt, board_config) -> None:
+    """Give `filt` the board's full scales when it takes them (`set_ranges`, optional)."""
+    set_ranges = getattr(filt, "set_ranges", None)
+    if set_ranges is not None:
+        set_ranges(*full_scales(board_config))

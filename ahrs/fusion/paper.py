@@ -145,7 +145,8 @@ class PaperFilter:
         gyro_rad_s, accel_m_s2, mag_gauss = self._guard.check(t_s, gyro_rad_s, accel_m_s2, mag_gauss)
         if gyro_rad_s is None and accel_m_s2 is None and mag_gauss is None:
             return
-        self._t_s = max(self._t_s, t_s) if self._t_gyro is not None or self._tilt_started else t_s
+        self._t_s = t_s if self._guard.resynced or not (self._t_gyro is not None or self._tilt_started) \
+            else max(self._t_s, t_s)
         if gyro_rad_s is not None:
             if self._t_gyro is None:
                 dt = 0.0
@@ -154,6 +155,8 @@ class PaperFilter:
                 if dt > s.max_dt_s:
                     dt = s.max_dt_s
                     self._dt_clamped += 1
+                elif dt < 0.0:                       # only after a resynced timeline (guard.py)
+                    dt = 0.0
             self._t_gyro = t_s
             p, q, r = gyro_rad_s[0], -gyro_rad_s[1], -gyro_rad_s[2]      # FRD body rates
             if s.drift_threshold:                                        # eq. 8

@@ -207,9 +207,18 @@ class QuaternionFilter:
     # ---- update -------------------------------------------------------------------------------
     def update(self, t_s: float, gyro_rad_s: Vec3 | None, accel_m_s2: Vec3 | None,
                mag_gauss: Vec3 | None) -> None:
-        gyro_rad_s, accel_m_s2, mag_gauss = self._guard.check(t_s, gyro_rad_s, accel_m_s2, mag_gauss)
+        guard = self._guard
+        gyro_rad_s, accel_m_s2, mag_gauss = guard.check(t_s, gyro_rad_s, accel_m_s2, mag_gauss)
         if gyro_rad_s is None and accel_m_s2 is None and mag_gauss is None:
             return
+        if guard.resynced:                           # the clock jumped back: dt restarts there
+            self._t_s = t_s
+            if "gyro" in guard.resynced:
+                self._t_gyro = None
+            if "accel" in guard.resynced:
+                self._t_acc = None
+            if "mag" in guard.resynced:
+                self._t_mag = None
         if t_s > self._t_s or not self._fed:
             self._t_s, self._fed = t_s, True
         if gyro_rad_s is not None:
@@ -305,8 +314,11 @@ class QuaternionFilter:
 
     def _update_accel(self, t_s: float, a: Vec3) -> None:
         s = self.settings
+        restart = self._t_acc is None and self._started       # a new timeline (guard.resynced)
         dt = self._dt(t_s, self._t_acc)
         self._t_acc = t_s
+        if restart:
+            return                                   # no dt: the low-pass waits for the next one
         ax, ay, az = a
         # rest detector: accel deviation from its own low-pass
         ra = self._ra

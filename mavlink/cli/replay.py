@@ -2,6 +2,14 @@
 
     minimu-ahrs replay --input IN.csv|IN.tlog --output OUT.csv [--params FILE.parm]
                        [--filter NAME] [--set KEY=VALUE ...]
+    minimu-ahrs replay --board v1|v2|v3|v5|v6 [--profile accuracy|paper] [--seed N]
+                       [--mag-unit uT|gauss] [--no-residual] --input TRUTH.csv --output OUT.csv
+
+With `--board`, the CSV is taken as the true physical signals (every sensor in every row, any high
+rate) and runs through the simulated board read by the real drivers (mavlink.unit.board_replay):
+each chip at its own seeded rate, bandwidth, range, noise and calibration residual. The output has
+one row per input row, the newest estimate whose gyro sample the chip took at or before that row's
+time (identity before the first), so it scores against the truth like a plain replay.
 
 Which calibration and filter: a tlog replays with the parameters the unit recorded at its start
 (so the replay reproduces the unit's estimate); `--params` overlays a .parm file on them (a new
@@ -39,6 +47,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="with a tlog: ignore the parameters it recorded")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                         help="override one filter setting (float, int or true/false); repeatable")
+    parser.add_argument("--board", choices=("v0", "v1", "v2", "v3", "v5", "v6"),
+                        help="run the CSV (true signals) through this simulated MinIMU-9 version and its drivers")
+    parser.add_argument("--profile", default=None, choices=("accuracy", "paper"),
+                        help="with --board: the board configuration (default accuracy; paper = SPEC §1's settings)")
+    parser.add_argument("--seed", type=int, default=0,
+                        help="with --board: draws the chips' rate errors, calibration residual and noise")
+    parser.add_argument("--mag-unit", default="uT", choices=("uT", "gauss"),
+                        help="with --board: the unit of the CSV's magnetometer columns (default uT, as BROAD)")
+    parser.add_argument("--no-residual", action="store_true",
+                        help="with --board: a perfect calibration and exact oscillators (noise and chip limits only)")
 
 
 def _parse_settings(pairs: list[str]) -> dict[str, object]:
@@ -110,8 +128,49 @@ def _filter_and_models(args: argparse.Namespace, values: dict[str, float]):
     return make_filter(name, **{**filter_settings, **overrides}), settings.sensor_models(registry)
 
 
+def _board_run(args: argparse.Namespace) -> int:
+    """--board: the CSV as truth through the simulated board; one output row per input row."""
+    import sys
+
+    import numpy as np
+
+    from ahrs.drivers.minimu9 import DEFAULT_PROFILE, PROFILES
+    from ahrs.replay import OUTPUT_HEADER, read_rows
+    from mavlink.unit.board_replay import UT_PER_GAUSS, Residual, replay_board
+    if args.input == "-" or _is_tlog(args.input):
+        raise ValueError("--board needs a CSV file of true signals as --input")
+    with open(args.input, encoding="utf-8", newline="") as source:
+        rows = list(read_rows(source, args.input))
+    if any(r[2] is None or r[3] is None or r[4] is None for r in rows):
+        raise ValueError(f"{args.input}: --board needs every sensor in every row (true signals)")
+    t = np.array([r[1] for r in rows])
+    vec = lambda k: np.array([r[k] for r in rows], float)   # noqa: E731
+    mag = vec(4) / (UT_PER_GAUSS if args.mag_unit == "uT" else 1.0)
+    filt = make_filter(args.filter or DEFAULT_FILTER, **_parse_settings(args.set))
+    profile = args.profile or DEFAULT_PROFILE
+    res = replay_board(t, vec(2), vec(3), mag, filt, args.board, PROFILES[profile][args.board], args.seed,
+                       Residual.none() if args.no_residual else Residual())
+    q = res.at(t)
+    lines = [OUTPUT_HEADER + "\n"] + [f"{r[0]},{w:.9f},{x:.9f},{y:.9f},{z:.9f}\n" for r, (w, x, y, z) in zip(rows, q)]
+    if args.output == "-":
+        sys.stdout.writelines(lines)
+        return 0
+    out_path = Path(args.output)
+    fd, tmp = tempfile.mkstemp(prefix=out_path.name + ".", suffix=".tmp", dir=out_path.parent or ".")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="") as sink:
+            sink.writelines(lines)
+        os.replace(tmp, out_path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
     import sys
+    if args.board:
+        return _board_run(args)
     tlog = args.input != "-" and _is_tlog(args.input)
     filt, models = _filter_and_models(args, _parameter_values(args, tlog))
     if args.input == "-":

@@ -27,6 +27,7 @@ from ahrs.calibration.models import SensorModels
 from ahrs.clock import FakeClock
 from ahrs.drivers import minimu9
 from ahrs.fusion.base import OrientationFilter
+from ahrs.fusion.guard import tell_ranges
 from ahrs.sim.board import SimBoard
 from ahrs.sim.errors import AccelErrors, ErrorModel, GyroErrors, MagErrors
 from ahrs.sim.motion import MotionState, Still
@@ -254,6 +255,7 @@ def replay_board(t_s: Iterable[float], gyro_rad_s: np.ndarray, accel_m_s2: np.nd
     gstream.make = recorded_make
 
     board = minimu9.open_board(sim.bus, clock, version, config)
+    tell_ranges(filt, config)
     tap = _Tap(filt)
     sampler = Sampler(board, tap, SensorModels(), clock)
     period = sampler.period_s

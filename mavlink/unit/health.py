@@ -21,6 +21,7 @@ from mavlink.unit.sampler import SENSORS, Sampler
 BITS = (*SENSORS, "ahrs")
 STALE_PERIODS = 10               # no new data for this many nominal sample periods ...
 STALE_MIN_S = 0.5                # ... and at least this long: the sensor is stale
+FILTER_HOLD_S = 5.0              # the AHRS stays unhealthy this long after the filter dropped a sample
 
 
 class Health:
@@ -34,6 +35,8 @@ class Health:
         self.enabled: frozenset[str] = frozenset(BITS)
         self.healthy: frozenset[str] = frozenset()
         self.reasons: dict[str, str] = {}
+        self._filter_counts = (0, 0)       # the filter's (rejected, dt_clamped) at the last update
+        self._filter_why: tuple[float, str] | None = None   # (until, reason): held FILTER_HOLD_S
 
     def add_check(self, bit: str, check: Callable[[], str | None]) -> None:
         """Register `check()`: while it returns a reason (text for the STATUSTEXT) the `bit`
@@ -61,8 +64,26 @@ class Health:
             if why is not None:
                 reasons[name] = why
         est = self.sampler.filter.estimate()
+        # the filter's own flags (ahrs.fusion.guard): a period in which it dropped samples or
+        # clamped a gap is an unhealthy AHRS period; an ignored magnetometer an unhealthy mag
+        rejected, clamped = est.rejected, est.dt_clamped
+        new_rejected = rejected - self._filter_counts[0] if rejected >= self._filter_counts[0] else rejected
+        new_clamped = clamped - self._filter_counts[1] if clamped >= self._filter_counts[1] else clamped
+        self._filter_counts = (rejected, clamped)
+        if new_rejected:
+            self._filter_why = (now_s + FILTER_HOLD_S, f"bad samples dropped ({rejected} so far: not finite, "
+                                                      f"absurd or out of order)")
+        elif new_clamped:
+            self._filter_why = (now_s + FILTER_HOLD_S, f"sample gaps longer than the filter's max dt "
+                                                      f"({clamped} so far)")
+        elif self._filter_why is not None and now_s >= self._filter_why[0]:
+            self._filter_why = None
+        if est.mag_ignored and "mag" not in reasons:
+            reasons["mag"] = "magnetic disturbance, heading from the gyro alone"
         if not est.converged:
             reasons["ahrs"] = "not converged"
+        elif self._filter_why is not None:         # held, so one STATUSTEXT pair per FILTER_HOLD_S at most
+            reasons["ahrs"] = self._filter_why[1]
         elif "gyro" in reasons or "accel" in reasons:
             reasons["ahrs"] = "needs gyro and accelerometer"
         elif (why := self._failed_check("ahrs")) is not None:

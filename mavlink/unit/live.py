@@ -10,6 +10,7 @@ from __future__ import annotations
 import logging
 from typing import Mapping
 
+from ahrs.fusion.guard import tell_ranges
 from mavlink.unit.settings import (MODEL_PARAMS, SENSOR_OF_PREFIX, build_filter, filter_name, filter_params,
                                    sensor_models)
 from params.table import CALIBRATION_RESULTS
@@ -42,6 +43,7 @@ class LiveSettings:
         current = filter_name(registry.values())
         if names & filter_params(current):
             sampler.filter = build_filter(registry)
+            tell_ranges(sampler.filter, getattr(sampler.board, "config", None))
             self.filter_rebuilds += 1
             log.info("filter %s rebuilt (%s changed)", current, ", ".join(sorted(names)))
         elif names & CALIBRATION_RESULTS:
