@@ -4,8 +4,18 @@ one SimI2CBus (addresses per reference/minimu9.md §1.1), reading one World.
     sim = SimBoard(clock, version="v5", seed=3)
     sim.faults("mag").nack_rate = 0.1          # per-chip fault switches (ahrs.sim.chip.ChipFaults)
     op = sim.operator()                        # a simulated person moving the board
+
+True output rates (ahrs.sim.chip "True output rate"): every chip instance runs off its nominal
+rate by its own oscillator error, a fraction. `rate_tolerance=0.03` draws each chip's error
+uniformly in ±3 % from `seed` (the same seed, the same board); `rate_errors={"gyro": 0.03}` fixes
+the chip doing that role (it wins over the draw; one chip doing two roles takes the first given).
+Read or change them at any time with `sim.rate_error(role)` / `sim.set_rate_error(role, e)`;
+`sim.true_odr_hz(role)` is the rate its samples come at now.
 """
 from __future__ import annotations
+
+import random
+from typing import Mapping
 
 from ..clock import Clock
 from .bus import SimI2CBus
@@ -43,7 +53,8 @@ class SimBoard:
     """
 
     def __init__(self, clock: Clock, motion: Motion | None = None, errors: ErrorModel | None = None,
-                 seed: int = 0, version: str = "v1"):
+                 seed: int = 0, version: str = "v1", rate_errors: Mapping[str, float] | None = None,
+                 rate_tolerance: float = 0.0):
         if version not in LAYOUTS:
             raise ValueError(f"unknown simulated board {version!r}; choose one of {', '.join(VERSIONS)}")
         self.clock = clock
@@ -58,6 +69,7 @@ class SimBoard:
                 self.chips[addr] = chip
             roles.append(chip)
         self.gyro, self.accel, self.mag = roles
+        self._draw_rate_errors(seed, dict(rate_errors or {}), rate_tolerance)
         self.bus = SimI2CBus(dict(self.chips), name=f"sim:{version}")
         self._operator: Operator | None = None
 
@@ -65,6 +77,34 @@ class SimBoard:
         if role not in ROLES:
             raise ValueError(f"role must be one of {', '.join(ROLES)}, not {role!r}")
         return getattr(self, role)
+
+    def _draw_rate_errors(self, seed: int, given: dict[str, float], tolerance: float) -> None:
+        if not 0.0 <= tolerance < 0.5:
+            raise ValueError(f"rate_tolerance is a fraction in [0, 0.5), not {tolerance!r}")
+        unknown = set(given) - set(ROLES)
+        if unknown:
+            raise ValueError(f"rate_errors roles must be among {', '.join(ROLES)}, not {sorted(unknown)}")
+        rng = random.Random(f"rate:{seed}")
+        for addr in sorted(self.chips):
+            chip = self.chips[addr]
+            drawn = rng.uniform(-tolerance, tolerance)          # drawn for every chip: stable seeds
+            fixed = [given[r] for r in ROLES if r in given and self.chip(r) is chip]
+            chip.rate_error = float(fixed[0]) if fixed else drawn
+
+    def rate_error(self, role: str) -> float:
+        """The oscillator error (fraction) of the chip doing `role`."""
+        return self.chip(role).rate_error
+
+    def set_rate_error(self, role: str, error: float) -> None:
+        """Set the oscillator error of the chip doing `role` (both roles of a shared chip)."""
+        self.chip(role).rate_error = float(error)
+
+    def true_odr_hz(self, role: str) -> float | None:
+        """The true rate of `role`'s samples now (None while that sensor is powered down)."""
+        chip = self.chip(role)
+        stream = getattr(chip, role, None) or chip.streams[0]
+        chip.refresh()
+        return stream.true_odr_hz
 
     def faults(self, role: str) -> ChipFaults:
         """The fault switches of the chip doing `role` ("gyro", "accel" or "mag")."""

@@ -8,6 +8,11 @@ newest sample; reading them clears data-ready, and a sample that replaces an unr
 overrun flag. With a FIFO, every due sample is queued (stream mode drops the oldest when full,
 FIFO mode stops), and reading the last output byte pops one (reference/minimu9.md §3.4).
 
+True output rate: a chip's samples come at its *true* rate, not the register's nominal one:
+`ACTUAL_ODR_FACTOR` (the datasheet's actual rate over the nominal, e.g. the L3GD20H's "100 Hz" is
+94.7 Hz) times `1 + rate_error`, the oscillator error of this chip instance (a fraction, set by
+SimBoard from its seed, or by hand at any time). Both streams of a two-sensor chip share it.
+
 A transaction is atomic in simulated time (the clock does not move inside a read), so a burst
 never straddles an output update: BDU has no visible effect here and is not modelled.
 """
@@ -98,6 +103,7 @@ class SimStream:
         self.head: bytes = bytes(6)
         self.lost = 0                                 # samples dropped by a full FIFO
         self.produced = 0
+        self.last_t_s: float | None = None            # true instant of the newest sample made
         self._stuck: tuple[int, int] | None = None    # (axis, frozen count)
         self.reset()
 
@@ -122,10 +128,18 @@ class SimStream:
         if self.on_sample is not None:
             self.on_sample(t_s)
         self.produced += 1
+        self.last_t_s = t_s
         return self.pack(tuple(c))  # type: ignore[arg-type]
 
-    def refresh(self, now_s: float, faults: ChipFaults, regs: bytearray) -> None:
+    @property
+    def true_odr_hz(self) -> float | None:
+        """The rate samples are being made at now (None while powered down)."""
+        return self.odr
+
+    def refresh(self, now_s: float, faults: ChipFaults, regs: bytearray, rate_factor: float = 1.0) -> None:
         odr = self.odr_hz()
+        if odr is not None:
+            odr *= rate_factor                        # the true rate (SimChip.rate_factor)
         if odr is None:
             self.t_on_s, self.odr = None, None        # powered down: registers keep the last sample
             return
@@ -172,10 +186,12 @@ class SimChip:
     AUTO_INCREMENT_FLAG = 0x80     # ST's older chips: sub-address MSB requests auto-increment
     ALWAYS_INCREMENT = False       # the DLx magnetometer increments without the flag
     WHO_AM_I_REG: int | None = 0x0F
+    ACTUAL_ODR_FACTOR = 1.0        # the datasheet's actual output rate over the nominal one
     read_only: frozenset[int] = frozenset()
 
     def __init__(self, clock: Clock, reset: dict[int, int], seed: int = 0):
         self.clock = clock
+        self.rate_error = 0.0      # this instance's oscillator error: true rate × (1 + rate_error)
         self._reset = dict(reset)
         self.regs = bytearray(256)
         self.streams: list[SimStream] = []
@@ -214,11 +230,16 @@ class SimChip:
                 return s
         return None
 
+    def rate_factor(self) -> float:
+        """True output rate over the nominal (register) rate of this chip instance."""
+        return self.ACTUAL_ODR_FACTOR * (1.0 + self.rate_error)
+
     # -- bus side --------------------------------------------------------------------------------
     def refresh(self) -> None:
         now = self.clock.now_s()
+        factor = self.rate_factor()
         for s in self.streams:
-            s.refresh(now, self.faults, self.regs)
+            s.refresh(now, self.faults, self.regs, factor)
 
     def read(self, reg: int, length: int) -> bytes:
         addr, inc = self.sub_address(reg)

@@ -109,3 +109,6 @@ class SimL3GD20(SimL3G):
 
 class SimL3GD20H(SimL3G):
     CHIP, WHO_AM_I = "L3GD20H", 0xD7
+    # Its "100 Hz" is 94.7 Hz and every other rate in proportion (L3GD20H datasheet ODR table's
+    # actual rates, quoted by Pololu's L3G library: 189.4 Hz for DR=01).
+    ACTUAL_ODR_FACTOR = 0.947

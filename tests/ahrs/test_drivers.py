@@ -137,9 +137,10 @@ def test_gyro_fifo_returns_every_sample_when_the_reader_is_late(version):
     clock, sim, board = make(version, errors=ErrorModel(gyro=GyroErrors(bias_rad_s=RATE)))
     settle(clock, board)
     odr = board.rates_hz["gyro"]
+    true_hz = sim.true_odr_hz("gyro")           # the L3GD20H's "100 Hz" is 94.7 Hz
     clock.advance(0.2)                          # about 20 samples, well inside the 32-deep FIFO
     samples = board.read_gyro()
-    assert len(samples) == math.floor(0.2 * odr + 1e-9) or len(samples) == math.ceil(0.2 * odr)
+    assert len(samples) in (math.floor(0.2 * true_hz + 1e-9), math.ceil(0.2 * true_hz))
     ts = [s.t_s for s in samples]
     assert ts[-1] == clock.now_s()
     assert all(b - a == pytest.approx(1.0 / odr) for a, b in zip(ts, ts[1:]))
