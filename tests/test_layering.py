@@ -15,6 +15,10 @@ ROOT = Path(__file__).resolve().parent.parent
 # package -> prefixes it must never import
 FORBIDDEN = {
     "ahrs": ("mavlink", "params"),
+    # The simulator is a second witness: its register facts come from the datasheets, never from
+    # the drivers it tests (issue 16); and no driver depends on the simulator.
+    "ahrs.sim": ("ahrs.drivers",),
+    "ahrs.drivers": ("ahrs.sim",),
     "params": ("ahrs", "mavlink"),
     "mavlink.protocol": ("mavlink.unit", "mavlink.tools", "mavlink.cli"),
     "mavlink.unit": ("mavlink.tools", "mavlink.cli"),
@@ -84,6 +88,9 @@ def test_imports_point_one_way(path):
     ("params.store", "import ahrs.quat\n", "params.store imports ahrs.quat"),
     ("ahrs.fusion.paper", "from mavlink.protocol.codec import M\n",
      "ahrs.fusion.paper imports mavlink.protocol.codec"),
+    ("ahrs.sim.lsm303", "from ..drivers.lsm303 import MAG_GAIN\n", "ahrs.sim.lsm303 imports ahrs.drivers.lsm303"),
+    ("ahrs.sim.board", "def late():\n    import ahrs.drivers.l3g\n", "ahrs.sim.board imports ahrs.drivers.l3g"),
+    ("ahrs.drivers.minimu9", "from ahrs.sim.board import SimBoard\n", "ahrs.drivers.minimu9 imports ahrs.sim.board"),
 ])
 def test_the_checker_sees_a_reversed_import(module, source, expected):
     """The rule is live: an import against the layering, lazy or relative, is reported."""

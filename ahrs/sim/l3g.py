@@ -11,11 +11,43 @@ from __future__ import annotations
 
 import struct
 
+from enum import IntEnum
+
 from ..clock import Clock
-from ..drivers.l3g import (CTRL1_PD, CTRL1_XYZ, CTRL5_FIFO_EN, FIFO_DEPTH, FIFO_SRC_EMPTY, FIFO_SRC_OVRN,
-                           FIFO_SRC_WTM, ODR_BY_CHIP, STATUS_ZYXDA, STATUS_ZYXOR, TEMP_REF_C, Reg)
 from .chip import SimChip, SimStream, quantise
 from .world import World
+
+
+class Reg(IntEnum):
+    """The L3G register map (reference/minimu9.md §3 intro; the three chips share it, §4)."""
+    WHO_AM_I = 0x0F
+    CTRL_REG1 = 0x20
+    CTRL_REG2 = 0x21
+    CTRL_REG3 = 0x22
+    CTRL_REG4 = 0x23
+    CTRL_REG5 = 0x24
+    REFERENCE = 0x25
+    OUT_TEMP = 0x26
+    STATUS_REG = 0x27
+    OUT_X_L = 0x28
+    OUT_Z_H = 0x2D
+    FIFO_CTRL_REG = 0x2E
+    FIFO_SRC_REG = 0x2F
+    LOW_ODR = 0x39                      # L3GD20H only (§4)
+
+
+CTRL1_PD = 0x08                         # CTRL_REG1 bit 3: 1 = normal (§3.1)
+CTRL1_XYZ = 0x07                        # Zen, Yen, Xen (§3.1)
+CTRL4_BDU = 0x80                        # CTRL_REG4 bit 7 (§3.1)
+CTRL5_FIFO_EN = 0x40                    # CTRL_REG5 bit 6 (§3.1, §3.4)
+FIFO_DEPTH = 32                         # samples: FSS has 5 bits, "96 levels" (§3.4)
+FIFO_SRC_WTM, FIFO_SRC_OVRN, FIFO_SRC_EMPTY = 0x80, 0x40, 0x20     # FIFO_SRC_REG bits 7, 6, 5 (§3.4)
+STATUS_ZYXDA, STATUS_ZYXOR = 0x08, 0x80                            # STATUS_REG bits 3, 7 (§3.3)
+TEMP_REF_C = 25.0                       # OUT_TEMP ≈ 25 − T, about −1 LSB/°C (§3.3)
+# CTRL_REG1 DR (bits 7:6) → nominal Hz: L3G4200D and L3GD20H (LOW_ODR=0) 100/200/400/800 (§3.1,
+# §4), L3GD20 95/190/380/760 (§4).
+_DR_HZ = {"L3G4200D": (100.0, 200.0, 400.0, 800.0), "L3GD20": (95.0, 190.0, 380.0, 760.0),
+          "L3GD20H": (100.0, 200.0, 400.0, 800.0)}
 
 DEG = 0.017453292519943295
 _MDPS_BY_CODE = {0b00: 8.75, 0b01: 17.5, 0b10: 70.0, 0b11: 70.0}     # FS=11 also selects 2000 dps
@@ -32,7 +64,7 @@ class SimL3G(SimChip):
         self.world = world
         self.read_only = frozenset({Reg.WHO_AM_I, Reg.OUT_TEMP, Reg.STATUS_REG, *range(0x28, 0x2E),
                                     Reg.FIFO_SRC_REG})
-        self._odr_by_code = {code: float(hz) for hz, code in ODR_BY_CHIP[self.CHIP].items()}
+        self._odr_by_code = dict(enumerate(_DR_HZ[self.CHIP]))
         self.gyro = SimStream("gyro", Reg.OUT_X_L, self.odr_hz, self._sample, lambda c: struct.pack("<3h", *c),
                               lambda: 32767, FIFO_DEPTH, self._temperature)
         self.streams = [self.gyro]

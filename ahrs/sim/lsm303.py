@@ -11,12 +11,60 @@ from __future__ import annotations
 
 import struct
 
+from enum import IntEnum
+
 from ..clock import Clock
-from ..drivers.lsm303 import (ACCEL_FULL_SCALE, ACCEL_ODR, DLH_MAG_GAIN, DLHC_ACCEL_FULL_SCALE, DLHC_ACCEL_ODR,
-                              G_M_S2, MAG_GAIN, MAG_ODR, MAG_ORDER_XZY, MAG_OVERFLOW, WHO_AM_I_M_DLM,
-                              AccelReg, MagReg)
 from .chip import SimChip, SimStream
-from .world import World
+from .world import G_M_S2, World
+
+
+class AccelReg(IntEnum):
+    """Accelerometer slave, the same addresses on DLH/DLM/DLHC (§2.1)."""
+    WHO_AM_I_A = 0x0F                   # undocumented; 0x32 DLH/DLM, 0x33 DLHC as Linux expects (§1.2)
+    CTRL_REG1_A = 0x20
+    CTRL_REG4_A = 0x23
+    STATUS_REG_A = 0x27
+    OUT_X_L_A = 0x28
+
+
+class MagReg(IntEnum):
+    """Magnetometer slave (§2.2)."""
+    CRA_REG_M = 0x00
+    CRB_REG_M = 0x01
+    MR_REG_M = 0x02
+    OUT_X_H_M = 0x03                    # .. 0x08: six data bytes
+    SR_REG_M = 0x09
+    IRA_REG_M = 0x0A
+    IRB_REG_M = 0x0B
+    IRC_REG_M = 0x0C
+    WHO_AM_I_M = 0x0F
+
+
+# DLH/DLM CTRL_REG1_A DR (bits 4:3) in normal mode → Hz (§2.1 table).
+_DR_HZ = {0b00: 50.0, 0b01: 100.0, 0b10: 400.0, 0b11: 1000.0}
+# DLHC CTRL_REG1_A ODR (bits 7:4), LPen=0 → Hz (§4; Linux st_accel group 1).
+_DLHC_ODR_HZ = {0b0001: 1.0, 0b0010: 10.0, 0b0011: 25.0, 0b0100: 50.0, 0b0101: 100.0, 0b0110: 200.0,
+                0b0111: 400.0}
+# CTRL_REG4_A FS (bits 5:4) → mg per 12-bit digit: DLH/DLM 1/2/3.9 (10 is not valid) (§2.1);
+# DLHC 1/2/4/12 (§4 table).
+_FS_MG = {0b00: 1.0, 0b01: 2.0, 0b11: 3.9}
+_DLHC_FS_MG = {0b00: 1.0, 0b01: 2.0, 0b10: 4.0, 0b11: 12.0}
+CTRL4_BDU, CTRL4_HR, CTRL1_LPEN = 0x80, 0x08, 0x08      # CTRL_REG4_A bits 7 and 3, CTRL_REG1_A bit 3
+# CRA_REG_M DO (bits 4:2) → Hz; 111 = 220 Hz on DLM/DLHC, "not used" on the DLH (§2.2).
+_DO_HZ = {0b000: 0.75, 0b001: 1.5, 0b010: 3.0, 0b011: 7.5, 0b100: 15.0, 0b101: 30.0, 0b110: 75.0,
+          0b111: 220.0}
+# CRB_REG_M GN (bits 7:5) → LSB/gauss (X and Y, Z) (§2.2 table, both columns).
+_GN_DLM = {0b001: (1100, 980), 0b010: (855, 760), 0b011: (670, 600), 0b100: (450, 400),
+           0b101: (400, 355), 0b110: (330, 295), 0b111: (230, 205)}
+_GN_DLH = {0b001: (1055, 950), 0b010: (795, 710), 0b011: (635, 570), 0b100: (430, 385),
+           0b101: (375, 335), 0b110: (320, 285), 0b111: (230, 205)}
+MAG_OVERFLOW = -4096                    # an axis out of range reads 0xF000 (§2.2)
+MAG_RANGE = (-2048, 2047)               # right-justified 12 bits (§2.2)
+SR_RDY, SR_LOCK, SR_REN = 0x01, 0x02, 0x04      # SR_REG_M bits 0, 1, 2 (§2.2)
+WHO_AM_I_M = 0x3C                       # DLM and DLHC; the DLH has none (§1.2)
+IR_H43 = (0x48, 0x34, 0x33)             # IRA..IRC on every DLx (§1.2)
+# Data word order: X, Z, Y on the DLM and DLHC, X, Y, Z on the DLH (§2.2 "Output", §4).
+_XZY = {"LSM303DLH": False, "LSM303DLM": True, "LSM303DLHC": True}
 
 _LOW_POWER_HZ = {2: 0.5, 3: 1.0, 4: 2.0, 5: 5.0, 6: 10.0}              # DLH/DLM PM codes (§2.1)
 
@@ -45,25 +93,24 @@ class SimLsm303Accel(SimChip):
                 return 1620.0 if c1 & 0x08 else None
             if code == 0b1001:
                 return 5376.0 if c1 & 0x08 else 1344.0
-            hz = {v: k for k, v in DLHC_ACCEL_ODR.items()}.get(code)
-            return None if hz is None else float(hz)
+            return _DLHC_ODR_HZ.get(code)
         pm = c1 >> 5
         if pm == 0:
             return None
         if pm != 0b001:                                  # low-power modes: 0.5 .. 10 Hz
             return _LOW_POWER_HZ.get(pm)
-        return float({v: k for k, v in ACCEL_ODR.items()}[(c1 >> 3) & 0x3])
+        return _DR_HZ[(c1 >> 3) & 0x3]
 
     def _digits(self) -> tuple[float, int]:
         """(mg per 12-bit digit, left shift of the value in the word)."""
         c4 = self.regs[AccelReg.CTRL_REG4_A]
         fs = (c4 >> 4) & 0x3
         if self.CHIP == "LSM303DLHC":
-            mg = {code: m for code, m in DLHC_ACCEL_FULL_SCALE.values()}[fs]
-            if c4 & 0x08:
+            mg = _DLHC_FS_MG[fs]
+            if c4 & CTRL4_HR:
                 return mg, 4                              # HR: 12 bits
-            return (mg * 4, 6) if not self.regs[AccelReg.CTRL_REG1_A] & 0x08 else (mg * 16, 8)
-        return {code: m for code, m in ACCEL_FULL_SCALE.values()}.get(fs, 1.0), 4
+            return (mg * 4, 6) if not self.regs[AccelReg.CTRL_REG1_A] & CTRL1_LPEN else (mg * 16, 8)
+        return _FS_MG.get(fs, 1.0), 4
 
     def _sample(self, t_s: float):
         mg, shift = self._digits()
@@ -86,14 +133,14 @@ class SimLsm303Mag(SimChip):
 
     def __init__(self, clock: Clock, world: World, seed: int = 0):
         reset = {MagReg.CRA_REG_M: 0x10, MagReg.CRB_REG_M: 0x20, MagReg.MR_REG_M: 0x03,
-                 MagReg.IRA_REG_M: 0x48, MagReg.IRB_REG_M: 0x34, MagReg.IRC_REG_M: 0x33}
+                 MagReg.IRA_REG_M: IR_H43[0], MagReg.IRB_REG_M: IR_H43[1], MagReg.IRC_REG_M: IR_H43[2]}
         if self.CHIP != "LSM303DLH":
-            reset[MagReg.WHO_AM_I_M] = WHO_AM_I_M_DLM
+            reset[MagReg.WHO_AM_I_M] = WHO_AM_I_M
         super().__init__(clock, reset, seed)
         self.world = world
         self.read_only = frozenset({*range(0x03, 0x0D), MagReg.WHO_AM_I_M})
-        self._xzy = MAG_ORDER_XZY[self.CHIP]
-        self._gains = DLH_MAG_GAIN if self.CHIP == "LSM303DLH" else MAG_GAIN
+        self._xzy = _XZY[self.CHIP]
+        self._gains = _GN_DLH if self.CHIP == "LSM303DLH" else _GN_DLM
         self.mag = SimStream("mag", MagReg.OUT_X_H_M, self.odr_hz, self._sample, self._pack, lambda: MAG_OVERFLOW)
         self.streams = [self.mag]
 
@@ -103,15 +150,15 @@ class SimLsm303Mag(SimChip):
         code = (self.regs[MagReg.CRA_REG_M] >> 2) & 0x7
         if code == 0b111 and self.CHIP == "LSM303DLH":
             return None                                   # "not used" on the DLH (§2.2)
-        return float({v: k for k, v in MAG_ODR.items()}[code])
+        return _DO_HZ[code]
 
     def _sample(self, t_s: float):
-        _, xy, z = {g[0]: g for g in self._gains.values()}.get(self.regs[MagReg.CRB_REG_M] >> 5, (0, 1100, 980))
+        xy, z = self._gains.get(self.regs[MagReg.CRB_REG_M] >> 5, (1100, 980))
         m = self.world.mag_gauss(t_s)
         out = []
         for v, gain in ((m[0], xy), (m[1], xy), (m[2], z)):
             c = int(round(v * gain))
-            out.append(c if -2048 <= c <= 2047 else MAG_OVERFLOW)
+            out.append(c if MAG_RANGE[0] <= c <= MAG_RANGE[1] else MAG_OVERFLOW)
         return tuple(out)
 
     def _pack(self, c) -> bytes:

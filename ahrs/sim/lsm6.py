@@ -9,15 +9,48 @@ from __future__ import annotations
 
 import struct
 
-from ..clock import Clock
-from ..drivers.lsm6 import (ACCEL_FULL_SCALE, CTRL3_C_IF_INC, G_M_S2, ODR_BY_CHIP, STATUS_GDA, STATUS_TDA,
-                            STATUS_XLDA, TEMP_LSB_PER_C, TEMP_ZERO_C, Reg)
-from .chip import SimChip, SimStream, quantise
-from .world import World
+from enum import IntEnum
 
+from ..clock import Clock
+from .chip import SimChip, SimStream, quantise
+from .world import G_M_S2, World
+
+
+class Reg(IntEnum):
+    """LSM6DS33 / LSM6DSO register map, the subset both share (§4; DocID 027925 §8, DS12140 §8)."""
+    FIFO_CTRL1 = 0x06
+    FIFO_CTRL2 = 0x07
+    FIFO_CTRL3 = 0x08
+    FIFO_CTRL4 = 0x09
+    FIFO_CTRL5 = 0x0A
+    WHO_AM_I = 0x0F
+    CTRL1_XL = 0x10
+    CTRL2_G = 0x11
+    CTRL3_C = 0x12
+    CTRL9_XL = 0x18
+    CTRL10_C = 0x19
+    STATUS_REG = 0x1E
+    OUT_TEMP_L = 0x20
+    OUTX_L_G = 0x22                     # .. 0x27
+    OUTX_L_XL = 0x28                    # .. 0x2D
+
+
+# ODR code (bits 7:4 of CTRL1_XL / CTRL2_G) → Hz (datasheets; §4 fixes 0100 = 104 Hz, 1000 = 1.66 kHz).
+_ODR_HZ = {"LSM6DS33": {0b0001: 12.5, 0b0010: 26.0, 0b0011: 52.0, 0b0100: 104.0, 0b0101: 208.0,
+                        0b0110: 416.0, 0b0111: 833.0, 0b1000: 1660.0},
+           "LSM6DSO": {0b0001: 12.5, 0b0010: 26.0, 0b0011: 52.0, 0b0100: 104.0, 0b0101: 208.0,
+                       0b0110: 417.0, 0b0111: 833.0, 0b1000: 1667.0}}
+CTRL3_C_IF_INC = 0x04                   # CTRL3_C bit 2, set at reset (datasheet)
+CTRL3_C_BDU = 0x40                      # CTRL3_C bit 6
+STATUS_XLDA, STATUS_GDA, STATUS_TDA = 0x01, 0x02, 0x04
+# OUT_TEMP: 0 LSB at 25 °C; 16 LSB/°C (LSM6DS33), 256 LSB/°C (LSM6DSO) (datasheets Table 4).
+TEMP_ZERO_C = 25.0
+_TEMP_LSB_PER_C = {"LSM6DS33": 16.0, "LSM6DSO": 256.0}
+# CTRL1_XL FS_XL (bits 3:2) → mg/LSB: 00 ±2 g, 01 ±16 g, 10 ±4 g, 11 ±8 g (datasheet Table 3;
+# §4: 0.061 at 2 g, 0.244 at 8 g).
+_ACCEL_FS_MG = {0b00: 0.061, 0b01: 0.488, 0b10: 0.122, 0b11: 0.244}
 DEG = 0.017453292519943295
 _GYRO_MDPS = {0b00: 8.75, 0b01: 17.5, 0b10: 35.0, 0b11: 70.0}
-_ACCEL_MG = {code: mg for code, mg in ACCEL_FULL_SCALE.values()}
 
 
 class SimLsm6(SimChip):
@@ -29,7 +62,7 @@ class SimLsm6(SimChip):
                                  Reg.CTRL9_XL: 0x38, Reg.CTRL10_C: 0x38}, seed)
         self.world = world
         self.read_only = frozenset({Reg.WHO_AM_I, *range(0x1B, 0x2E)})
-        self._odr = {code: float(hz) for hz, code in ODR_BY_CHIP[self.CHIP].items()}
+        self._odr = _ODR_HZ[self.CHIP]
         pack = lambda c: struct.pack("<3h", *c)   # noqa: E731
         self.gyro = SimStream("gyro", Reg.OUTX_L_G, self._gyro_odr, self._gyro_sample, pack, lambda: 32767,
                               on_sample=self._temperature)
@@ -54,11 +87,11 @@ class SimLsm6(SimChip):
         return quantise(self.world.gyro_rad_s(t_s), mdps * 1e-3 * DEG, -32768, 32767)
 
     def _accel_sample(self, t_s: float):
-        mg = _ACCEL_MG[(self.regs[Reg.CTRL1_XL] >> 2) & 0x3]
+        mg = _ACCEL_FS_MG[(self.regs[Reg.CTRL1_XL] >> 2) & 0x3]
         return quantise(self.world.accel_m_s2(t_s), mg * 1e-3 * G_M_S2, -32768, 32767)
 
     def _temperature(self, t_s: float) -> None:
-        raw = int(round((self.world.temperature_at(t_s) - TEMP_ZERO_C) * TEMP_LSB_PER_C[self.CHIP]))
+        raw = int(round((self.world.temperature_at(t_s) - TEMP_ZERO_C) * _TEMP_LSB_PER_C[self.CHIP]))
         struct.pack_into("<h", self.regs, Reg.OUT_TEMP_L, max(-32768, min(32767, raw)))
 
     def status(self, reg: int) -> int | None:
