@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 from typing import Iterable
 
 from ..bus import I2CBus
+from ..types import AccelSample, MagSample
 
 AUTO_INCREMENT = 0x80                # ST's older chips: sub-address MSB = increment (reference §5.1)
 G_M_S2 = 9.80665                     # standard gravity (reference §10)
@@ -88,11 +89,12 @@ class StatusXyzSensor:
     one-byte register writes whose last one starts it, so reading that register back tells whether
     the chip kept its configuration (a reset, a power loss).
 
-    Subclasses set STATUS_REG (and CLIP, READY_MASK where they differ), give `registers()` and
-    build their sample from `_read_raw()`.
+    Subclasses set STATUS_REG (and CLIP, READY_MASK where they differ), give `registers()`, and
+    turn one reading into their sample type in `_sample()` (StatusXyzAccel, StatusXyzMag do).
     """
     STATUS_REG: int
     READY_MASK = 0x08                                # ZYXDA, the same bit on every ST chip here
+    OVERRUN_MASK = 0x80                              # ZYXOR
     CLIP: tuple[int, int] = (-32768, 32767)
 
     def __init__(self, bus: I2CBus, addr: int, clock, config, scale):
@@ -115,6 +117,33 @@ class StatusXyzSensor:
     def _read_raw(self) -> tuple[int, tuple[int, int, int]] | None:
         return read_status_xyz(self.bus, self.addr, self.STATUS_REG, self.READY_MASK, self._settle,
                                self.health, self.CLIP)
+
+    def read(self):
+        """The new sample since the last call, or None."""
+        got = self._read_raw()
+        if got is None:
+            return None
+        status, raw = got
+        s = self._scale
+        return self._sample(self.clock.now_s(), (raw[0] * s, raw[1] * s, raw[2] * s), raw, status)
+
+    def _sample(self, t_s: float, value, raw, status: int):
+        raise NotImplementedError
+
+
+class StatusXyzAccel(StatusXyzSensor):
+    """An accelerometer read by STATUS + X, Y, Z; the status overrun bit is kept on the sample."""
+
+    def _sample(self, t_s: float, value, raw, status: int) -> AccelSample:
+        return AccelSample(t_s, value, raw, overrun=bool(status & self.OVERRUN_MASK))
+
+
+class StatusXyzMag(StatusXyzSensor):
+    """A 16-bit magnetometer read by STATUS + X, Y, Z: no overflow marker, so a clipped axis
+    (flagged in `health`) makes the sample invalid."""
+
+    def _sample(self, t_s: float, value, raw, status: int) -> MagSample:
+        return MagSample(t_s, value, raw, valid=not self.health.saturated_axes)
 
 
 class Settle:

@@ -16,8 +16,7 @@ from enum import IntEnum
 
 from ..bus import I2CBus
 from ..clock import Clock
-from ..types import MagSample
-from .base import StatusXyzSensor, check_choice
+from .base import StatusXyzMag, check_choice
 
 
 class Reg(IntEnum):
@@ -81,7 +80,7 @@ class Lis3mdlConfig:
         return 1.0 / FULL_SCALE[self.range_gauss][1]
 
 
-class Lis3mdlMag(StatusXyzSensor):
+class Lis3mdlMag(StatusXyzMag):
     STATUS_REG = Reg.STATUS_REG
     CLIP = CLIP
 
@@ -90,12 +89,3 @@ class Lis3mdlMag(StatusXyzSensor):
 
     def registers(self) -> list[tuple[int, int]]:
         return self.config.registers()               # last: CTRL_REG3 continuous (checked after a reset)
-
-    def read(self) -> MagSample | None:
-        got = self._read_raw()
-        if got is None:
-            return None
-        _, raw = got
-        s = self._scale
-        return MagSample(self.clock.now_s(), (raw[0] * s, raw[1] * s, raw[2] * s), raw,
-                         valid=not self.health.saturated_axes)

@@ -17,8 +17,8 @@ from enum import IntEnum
 
 from ..bus import I2CBus
 from ..clock import Clock
-from ..types import AccelSample, MagSample
-from .base import G_M_S2, SensorHealth, Settle, StatusXyzSensor, check_choice, write_registers
+from ..types import MagSample
+from .base import G_M_S2, SensorHealth, Settle, StatusXyzAccel, check_choice, write_registers
 
 MAG_OVERFLOW = -4096
 
@@ -156,9 +156,12 @@ class MagConfig:
         return (1.0 / xy, 1.0 / xy, 1.0 / z)
 
 
-class Lsm303Accel(StatusXyzSensor):
+class Lsm303Accel(StatusXyzAccel):
+    """Left-justified words: the arithmetic value already carries the 12 bits × 16, so the scale
+    is per register LSB (AccelConfig.m_s2_per_lsb)."""
     STATUS_REG = AccelReg.STATUS_REG_A
     READY_MASK = ACCEL_STATUS_ZYXDA
+    OVERRUN_MASK = ACCEL_STATUS_ZYXOR
     CLIP = ACCEL_CLIP
 
     def __init__(self, bus: I2CBus, addr: int, clock: Clock, config: AccelConfig = AccelConfig()):
@@ -166,16 +169,6 @@ class Lsm303Accel(StatusXyzSensor):
 
     def registers(self) -> list[tuple[int, int]]:
         return self.config.registers()               # last: CTRL_REG1_A (Pololu's order, §2.3)
-
-    def read(self) -> AccelSample | None:
-        got = self._read_raw()
-        if got is None:
-            return None
-        status, raw = got
-        # Left-justified: the arithmetic value of the word already carries the 12 bits × 16.
-        s = self._scale
-        return AccelSample(self.clock.now_s(), (raw[0] * s, raw[1] * s, raw[2] * s), raw,
-                           overrun=bool(status & ACCEL_STATUS_ZYXOR))
 
 
 class Lsm303Mag:

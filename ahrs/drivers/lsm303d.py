@@ -16,8 +16,7 @@ from enum import IntEnum
 
 from ..bus import I2CBus
 from ..clock import Clock
-from ..types import AccelSample, MagSample
-from .base import G_M_S2, StatusXyzSensor, check_choice
+from .base import G_M_S2, StatusXyzAccel, StatusXyzMag, check_choice
 
 
 class Reg(IntEnum):
@@ -102,8 +101,9 @@ class Lsm303dConfig:
         return MAG_FULL_SCALE[self.mag_range_gauss][1] * 1e-3
 
 
-class Lsm303dAccel(StatusXyzSensor):
+class Lsm303dAccel(StatusXyzAccel):
     STATUS_REG = Reg.STATUS_A
+    OVERRUN_MASK = STATUS_ZYXOR
     CLIP = CLIP
 
     def __init__(self, bus: I2CBus, addr: int, clock: Clock, config: Lsm303dConfig = Lsm303dConfig()):
@@ -112,17 +112,8 @@ class Lsm303dAccel(StatusXyzSensor):
     def registers(self) -> list[tuple[int, int]]:
         return self.config.accel_registers()         # last: CTRL1 (ODR, axes on)
 
-    def read(self) -> AccelSample | None:
-        got = self._read_raw()
-        if got is None:
-            return None
-        status, raw = got
-        s = self._scale
-        return AccelSample(self.clock.now_s(), (raw[0] * s, raw[1] * s, raw[2] * s), raw,
-                           overrun=bool(status & STATUS_ZYXOR))
 
-
-class Lsm303dMag(StatusXyzSensor):
+class Lsm303dMag(StatusXyzMag):
     STATUS_REG = Reg.STATUS_M
     CLIP = CLIP
 
@@ -131,13 +122,3 @@ class Lsm303dMag(StatusXyzSensor):
 
     def registers(self) -> list[tuple[int, int]]:
         return self.config.mag_registers()           # last: CTRL7 continuous
-
-    def read(self) -> MagSample | None:
-        got = self._read_raw()
-        if got is None:
-            return None
-        _, raw = got
-        s = self._scale
-        # 16-bit output: no overflow marker; a clipped axis is flagged in `health`.
-        return MagSample(self.clock.now_s(), (raw[0] * s, raw[1] * s, raw[2] * s), raw,
-                         valid=not self.health.saturated_axes)
