@@ -40,11 +40,13 @@ class SensorHealth:
     `saturated_axes`: axes of the latest sample at the clip value of the configured range.
     `stuck_axes`: axes whose raw count did not change for STUCK_SAMPLES samples while another
     axis did (a heuristic: it needs sensor noise, which every real chip has).
-    `reconfigured`: times the driver found the chip reset (power loss) and configured it again.
+    `reconfigured`: times the driver found the chip reset (power loss) and configured it again;
+    `reconfigured_at_s` the clock time of the last one (None: never).
     """
     saturated_axes: tuple[int, ...] = ()
     stuck_axes: tuple[int, ...] = ()
     reconfigured: int = 0
+    reconfigured_at_s: float | None = None
     samples: int = 0
     _same: list[int] = field(default_factory=lambda: [0, 0, 0], repr=False)
     _last: tuple[int, int, int] | None = field(default=None, repr=False)

@@ -9,7 +9,8 @@ FIFO (§3.4): with `fifo=True` (the default) the chip runs in stream mode (FM=01
 CTRL_REG5) and `read()` takes every stored sample: FIFO_SRC_REG first, then one 6·N-byte burst
 from 0xA8 (the pointer rolls over 0x2D→0x28 while the FIFO is enabled; the bus does I2C_RDWR,
 so there is no 32-byte limit, §5.3). Samples are stamped at the nominal interval back from the
-read time (§7: the chips give no per-sample time). FIFO_SRC's FSS field has 5 bits for a 32-deep
+read time (§7: the chips give no per-sample time) on the chip's measured rate (timing.py: the
+L3GD20H's "100 Hz" is 94.7 Hz, every oscillator is off by a few percent). FIFO_SRC's FSS field has 5 bits for a 32-deep
 FIFO; OVRN set means "completely filled", so a full FIFO is read as 32 samples and the oldest
 is flagged `overrun` (stream mode may have overwritten older ones).
 """
@@ -23,6 +24,7 @@ from ..bus import I2CBus
 from ..clock import Clock
 from ..types import GyroSample
 from .base import AUTO_INCREMENT, DPS_TO_RAD_S, SensorHealth, Settle, check_choice, write_registers
+from .timing import SampleClock
 
 
 class Reg(IntEnum):
@@ -128,7 +130,7 @@ class L3gGyro:
     def __init__(self, bus: I2CBus, addr: int, clock: Clock, config: L3gConfig = L3gConfig()):
         self.bus, self.addr, self.clock, self.config = bus, addr, clock, config
         self._scale = config.rad_s_per_lsb
-        self._period_s = 1.0 / config.odr_hz
+        self.timing = SampleClock(config.odr_hz)
         self._temp_c: float | None = None
         self._temp_t_s = -float("inf")
         self._settle = Settle()
@@ -137,6 +139,7 @@ class L3gGyro:
     def configure(self) -> None:
         write_registers(self.bus, self.addr, self.config.registers())
         self._settle.arm()
+        self.timing.restart()
         self._temp_t_s = -float("inf")
 
     def is_configured(self) -> bool:
@@ -159,7 +162,9 @@ class L3gGyro:
             return []
         raw = struct.unpack_from("<3h", data, 2)
         temp_c = TEMP_REF_C - struct.unpack_from("b", data, 0)[0]
-        return [self._sample(self.clock.now_s(), raw, temp_c, bool(status & STATUS_ZYXOR))]
+        now, overrun = self.clock.now_s(), bool(status & STATUS_ZYXOR)
+        t_s = self.timing.read(now, 1, self.timing.missed(now) if overrun else 1)[-1]
+        return [self._sample(t_s, raw, temp_c, overrun)]
 
     def _read_fifo(self) -> list[GyroSample]:
         src = self.bus.read(self.addr, Reg.FIFO_SRC_REG, 1)[0]
@@ -172,10 +177,12 @@ class L3gGyro:
         if now - self._temp_t_s >= TEMP_PERIOD_S:
             self._temp_c = TEMP_REF_C - struct.unpack("b", self.bus.read(self.addr, Reg.OUT_TEMP, 1))[0]
             self._temp_t_s = now
+        # A full FIFO may have overwritten older samples: how many, the elapsed time says.
+        stamps = self.timing.read(now, n, self.timing.missed(now) if full else n)
         out = []
         for i in range(n):
             if self._settle.drop():
                 continue
             raw = struct.unpack_from("<3h", data, 6 * i)
-            out.append(self._sample(now - (n - 1 - i) * self._period_s, raw, self._temp_c, full and i == 0))
+            out.append(self._sample(stamps[i], raw, self._temp_c, full and i == 0))
         return out

@@ -23,6 +23,7 @@ from ..bus import I2CBus
 from ..clock import Clock
 from ..types import AccelSample, GyroSample
 from .base import DPS_TO_RAD_S, G_M_S2, SensorHealth, Settle, check_choice, write_registers
+from .timing import SampleClock
 
 
 class Reg(IntEnum):
@@ -125,7 +126,7 @@ class Lsm6AccelConfig:
 class _Lsm6Part:
     def __init__(self, bus: I2CBus, addr: int, clock: Clock, config):
         self.bus, self.addr, self.clock, self.config = bus, addr, clock, config
-        self._period_s = 1.0 / config.odr_hz
+        self.timing = SampleClock(config.odr_hz)
         self._last_t_s: float | None = None
         self._settle = Settle()
         self.health = SensorHealth()
@@ -133,6 +134,7 @@ class _Lsm6Part:
     def configure(self) -> None:
         write_registers(self.bus, self.addr, self.config.registers())
         self._settle.arm()
+        self.timing.restart()
         self._last_t_s = None
 
     def is_configured(self) -> bool:
@@ -140,7 +142,7 @@ class _Lsm6Part:
         return self.bus.read(self.addr, reg, 1)[0] == value
 
     def _late(self, now: float) -> bool:
-        late = self._last_t_s is not None and now - self._last_t_s > LATE_PERIODS * self._period_s
+        late = self._last_t_s is not None and now - self._last_t_s > LATE_PERIODS * self.timing.period_s
         self._last_t_s = now
         return late
 
@@ -160,8 +162,10 @@ class Lsm6Gyro(_Lsm6Part):
         now = self.clock.now_s()
         self.health.observe(raw, CLIP)
         s = self._scale
-        return [GyroSample(now, (gx * s, gy * s, gz * s), raw, TEMP_ZERO_C + temp_raw / self._temp_scale,
-                           overrun=self._late(now))]
+        late = self._late(now)
+        t_s = self.timing.read(now, 1, self.timing.missed(now) if late else 1)[-1]
+        return [GyroSample(t_s, (gx * s, gy * s, gz * s), raw, TEMP_ZERO_C + temp_raw / self._temp_scale,
+                           overrun=late)]
 
 
 class Lsm6Accel(_Lsm6Part):

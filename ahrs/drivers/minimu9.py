@@ -282,24 +282,35 @@ def _mag_driver(bus, clock, chip, addr, cfg):
     return (lsm303d.Lsm303dMag if chip == "LSM303D" else lis3mdl.Lis3mdlMag)(bus, addr, clock, cfg)
 
 
+CHECK_PERIOD_S = 0.25        # each chip's configuration is read back this often (silent resets)
+QUIET_PERIODS = 4            # ... and at once when a sensor has been silent for this many periods
+
+
 class MinImu9:
     """The three sensors of one board; `read_*` return only new data.
 
-    A BusError from a read reaches the caller unchanged; the next read of that sensor first
-    checks that the chip still holds its configuration and writes it again if it was reset
-    (a board that lost power comes back powered down, §8.3). `health` carries the per-sensor
-    flags (saturated or stuck axes, reconfigurations).
+    A chip can lose its configuration without any bus error (a brown-out puts it back in its
+    power-on state, powered down: §8.3). So every sensor's chip is checked by reading back the
+    register its configuration ends with: every CHECK_PERIOD_S, at once when the sensor has been
+    silent for QUIET_PERIODS sample periods, and on the first read after a BusError. A chip found
+    reset is configured again *whole*: on v3 (LSM303D) and v5/v6 (LSM6) one chip does two jobs,
+    and both halves lost their settings. `health` carries the per-sensor flags (saturated or stuck
+    axes, reconfigurations and when the last one was).
     """
 
     SENSORS = ("gyro", "accel", "mag")
 
     def __init__(self, bus: I2CBus, clock: Clock, info: BoardInfo, config: BoardConfig | None = None):
-        self.bus, self.info = bus, info
+        self.bus, self.info, self.clock = bus, info, clock
         self.config = config or VERSION_CONFIGS[info.version]
         self.gyro = _gyro_driver(bus, clock, *info.gyro, self.config.gyro)
         self.accel = _accel_driver(bus, clock, *info.accel, self.config.accel)
         self.mag = _mag_driver(bus, clock, *info.mag, self.config.mag)
         self._suspect = dict.fromkeys(self.SENSORS, False)
+        self._checked_s = dict.fromkeys(self.SENSORS, clock.now_s())
+        self._data_s = dict.fromkeys(self.SENSORS, clock.now_s())
+        # sensors sharing one chip (one I2C address): reconfigured together
+        self._chip_of = {name: getattr(info, name)[1] for name in self.SENSORS}
 
     @property
     def rates_hz(self) -> dict[str, float]:
@@ -309,6 +320,11 @@ class MinImu9:
         return {"gyro": float(c.gyro.odr_hz), "accel": float(accel_hz), "mag": float(mag_hz)}
 
     @property
+    def gyro_period_s(self) -> float:
+        """The gyro's sample period as measured on line (timing.py); nominal until measured."""
+        return self.gyro.timing.period_s
+
+    @property
     def health(self) -> dict[str, SensorHealth]:
         return {"gyro": self.gyro.health, "accel": self.accel.health, "mag": self.mag.health}
 
@@ -316,20 +332,46 @@ class MinImu9:
         self.accel.configure()
         self.mag.configure()
         self.gyro.configure()
+        now = self.clock.now_s()
         self._suspect = dict.fromkeys(self.SENSORS, False)
+        self._checked_s = dict.fromkeys(self.SENSORS, now)
+        self._data_s = dict.fromkeys(self.SENSORS, now)
+
+    def _chip_sensors(self, name: str) -> list[str]:
+        return [n for n in self.SENSORS if self._chip_of[n] == self._chip_of[name]]
+
+    def _reconfigure_chip(self, name: str, now_s: float) -> None:
+        names = self._chip_sensors(name)
+        log.warning("%s chip at 0x%02X lost its configuration (%s); configuring it again",
+                    "/".join(names), self._chip_of[name], self.info.describe())
+        for n in names:
+            drv = getattr(self, n)
+            drv.configure()
+            drv.health.reconfigured += 1
+            drv.health.reconfigured_at_s = now_s
+            self._checked_s[n] = self._data_s[n] = now_s
+
+    def _check_due(self, name: str, now_s: float) -> bool:
+        if self._suspect[name] or now_s - self._checked_s[name] >= CHECK_PERIOD_S:
+            return True
+        quiet_s = QUIET_PERIODS / self.rates_hz[name]
+        return now_s - self._data_s[name] >= quiet_s and now_s - self._checked_s[name] >= quiet_s
 
     def _guarded(self, name: str, driver, read: Callable[[], Any]) -> Any:
-        if self._suspect[name]:
-            if not driver.is_configured():
-                log.warning("%s %s lost its configuration; configuring it again", name, self.info.describe())
-                driver.configure()
-                driver.health.reconfigured += 1
-            self._suspect[name] = False
+        now = self.clock.now_s()
         try:
-            return read()
+            if self._check_due(name, now):
+                self._checked_s[name] = now
+                if not driver.is_configured():
+                    self._reconfigure_chip(name, now)
+                self._suspect[name] = False
+            got = read()
         except BusError:
             self._suspect[name] = True
             raise
+        if got:
+            self._data_s[name] = now
+        return got
 
     def read_gyro(self) -> list[GyroSample]:
         return self._guarded("gyro", self.gyro, self.gyro.read)

@@ -48,6 +48,8 @@ class ChipFaults:
     saturate_axis: 0/1/2 pins that axis at the chip's positive clip value, or the overflow marker
       on the LSM303DLx magnetometer (None = off).
     who_am_i_override: the byte WHO_AM_I returns instead of the chip's own (None = off).
+    brown_out(): the supply dips and comes back at once: every register back to its power-on
+      value (sampling stopped), and no transaction ever fails, so the host sees no error.
     """
 
     def __init__(self, chip: "SimChip", seed: int = 0):
@@ -60,6 +62,7 @@ class ChipFaults:
         self.stuck_axis: int | None = None
         self.saturate_axis: int | None = None
         self.who_am_i_override: int | None = None
+        self.brown_outs = 0
 
     @property
     def present(self) -> bool:
@@ -70,6 +73,10 @@ class ChipFaults:
         if value and not self._present and self.power_cycle_on_return:
             self._chip.power_cycle()
         self._present = bool(value)
+
+    def brown_out(self) -> None:
+        self._chip.power_cycle()
+        self.brown_outs += 1
 
     def transaction_error(self) -> int | None:
         """The errno this transaction fails with, or None (draws from the seeded generator)."""

@@ -47,3 +47,37 @@ def test_rate_errors_are_drawn_per_chip_from_the_seed_within_the_tolerance():
     assert shared.rate_error("gyro") == -0.02
     with pytest.raises(ValueError):
         SimBoard(FakeClock(), rate_errors={"baro": 0.01})
+
+
+def poll_all(clock, board, seconds, dt_s=0.005):
+    out = {"gyro": [], "accel": [], "mag": []}
+    for _ in range(int(round(seconds / dt_s))):
+        clock.advance(dt_s)
+        out["gyro"] += board.read_gyro()
+        for name, fn in (("accel", board.read_accel), ("mag", board.read_mag)):
+            got = fn()
+            if got is not None:
+                out[name].append(got)
+    return out
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+@pytest.mark.parametrize("role", ROLES)
+def test_a_silent_reset_is_found_and_the_whole_chip_configured_again_within_a_second(version, role):
+    clock = FakeClock(1.0)
+    sim = SimBoard(clock, Still(), version=version)
+    board = open_board(sim.bus, clock)
+    poll_all(clock, board, 0.3)
+    t_reset = clock.now_s()
+    sim.faults(role).brown_out()                     # registers back to power-on values, no bus error
+    assert sim.chip(role).regs != bytearray(256)
+    poll_all(clock, board, 1.0)
+    shared = [r for r in ROLES if sim.chip(r) is sim.chip(role)]
+    for r in ROLES:
+        h = board.health[r]
+        if r in shared:
+            assert h.reconfigured == 1 and h.reconfigured_at_s - t_reset <= 1.0, r
+        else:
+            assert h.reconfigured == 0, r
+    after = poll_all(clock, board, 0.5)
+    assert all(after[r] for r in ROLES), {r: len(v) for r, v in after.items()}
