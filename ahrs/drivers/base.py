@@ -41,12 +41,14 @@ class SensorHealth:
     `stuck_axes`: axes whose raw count did not change for STUCK_SAMPLES samples while another
     axis did (a heuristic: it needs sensor noise, which every real chip has).
     `reconfigured`: times the driver found the chip reset (power loss) and configured it again;
-    `reconfigured_at_s` the clock time of the last one (None: never).
+    `reconfigured_at_s` the clock time of the last one (None: never); `silent_reset_at_s` that of
+    the last reset found with no bus error before it (a brown-out).
     """
     saturated_axes: tuple[int, ...] = ()
     stuck_axes: tuple[int, ...] = ()
     reconfigured: int = 0
     reconfigured_at_s: float | None = None
+    silent_reset_at_s: float | None = None
     samples: int = 0
     _same: list[int] = field(default_factory=lambda: [0, 0, 0], repr=False)
     _last: tuple[int, int, int] | None = field(default=None, repr=False)

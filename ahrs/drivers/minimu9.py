@@ -342,6 +342,7 @@ class MinImu9:
 
     def _reconfigure_chip(self, name: str, now_s: float) -> None:
         names = self._chip_sensors(name)
+        silent = not any(self._suspect[n] for n in names)
         log.warning("%s chip at 0x%02X lost its configuration (%s); configuring it again",
                     "/".join(names), self._chip_of[name], self.info.describe())
         for n in names:
@@ -349,6 +350,8 @@ class MinImu9:
             drv.configure()
             drv.health.reconfigured += 1
             drv.health.reconfigured_at_s = now_s
+            if silent:
+                drv.health.silent_reset_at_s = now_s
             self._checked_s[n] = self._data_s[n] = now_s
 
     def _check_due(self, name: str, now_s: float) -> bool:

@@ -3,7 +3,8 @@
 It owns the board, the filter and the calibration models (one writer, STYLE §4.8). A sensor
 that fails a read is marked unhealthy and the others carry on. With a clock it also records when
 each sensor last delivered data (`last_data_s`, for staleness) and when the newest fused gyro
-sample was read (`read_t_s`, the start of the sample-to-ATTITUDE latency).
+sample was read (`read_t_s`, the start of the sample-to-ATTITUDE latency). Sample times are the
+drivers' (ahrs/drivers/timing.py: on the chip's measured rate).
 """
 from __future__ import annotations
 
@@ -45,7 +46,15 @@ class Sampler:
         self.latest = Latest()
         self.listeners: list = []        # called with each GyroSample/AccelSample/MagSample read
         rates = board.rates_hz
-        self.period_s = 1.0 / max(rates["gyro"], 1.0)
+        self.nominal_period_s = 1.0 / max(rates["gyro"], 1.0)
+
+    @property
+    def period_s(self) -> float:
+        """The gyro's sample period: as the driver measures it on line (the chip's oscillator is
+        off nominal by a few percent), the nominal one for a board that does not measure it. The
+        service paces its polls on it, so they stay locked to the chip's data-ready."""
+        measured = getattr(self.board, "gyro_period_s", None)
+        return measured if isinstance(measured, float) and measured > 0 else self.nominal_period_s
 
     def _read(self, name: str, fn):
         try:

@@ -15,6 +15,9 @@ saturated and stuck sensors (issue 9 "Faults"; reference/mavlink.md §2.4).
                its whole length instead of flapping it at the poll rate, and one stray NACK is
                not news;
     saturated  an axis at the clip value of its range for SATURATED_S without a break;
+    reset      the chip lost its configuration without a bus error (a brown-out) and the driver
+               configured it again (ahrs.drivers.minimu9 checks every chip's configuration):
+               unhealthy for RESET_HOLD_S after that, while the chip settles;
     stuck      an axis that showed sensor noise (it changed in most consecutive samples of a
                window) and then repeats one count for STUCK_SAMPLES samples. A noise-free axis
                (the default simulator) is never judged, so rest and one-axis motion do not trip it.
@@ -38,6 +41,7 @@ SATURATED_S = 0.5
 NOISE_WINDOW = 64                 # samples
 NOISE_FRACTION = 0.5              # of consecutive samples that differ: the axis is noisy
 STUCK_SAMPLES = 64
+RESET_HOLD_S = 1.0
 
 
 @dataclass
@@ -163,6 +167,10 @@ def install(service) -> BackoffBoard:
             w = watches[name]
             if board.flaky(name, now):
                 return "reads failing (backing off)"
+            drv = board.health.get(name) if hasattr(board, "health") else None
+            reset_s = getattr(drv, "silent_reset_at_s", None)
+            if reset_s is not None and now - reset_s < RESET_HOLD_S:
+                return "chip reset, configured again"
             if w.saturated_for(now) >= SATURATED_S:
                 return f"axis saturated for {w.saturated_for(now):.1f} s"
             stuck = w.stuck_axes()

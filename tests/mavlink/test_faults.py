@@ -125,3 +125,23 @@ def test_a_long_absence_costs_nothing_that_grows():
     assert st.attempts - tried <= 20 / sensor_faults.BACKOFF_MAX_S + 1
     assert st.skipped > 1000
     assert len(traceback.extract_tb(st.last_error.__traceback__)) < 10
+
+
+@pytest.mark.parametrize("sensor", ["gyro", "accel", "mag"])
+def test_a_silent_reset_is_reported_and_recovered(sensor):
+    """A brown-out: the chip is back at its power-on registers and no transaction fails. The unit
+    finds it, configures the chip again, and says so in SYS_STATUS and STATUSTEXT meanwhile."""
+    rig = Rig(seed=4)
+    f = rig.sim.faults(sensor)
+    before = rig.run(3.0)
+    assert all(_healthy(before, sensor)[-2:])
+    f.brown_out()
+    during = rig.run(1.0)
+    after = rig.run(4.0)
+    said = texts(during + after)
+    assert f"{LABEL[sensor]} unhealthy: chip reset, configured again" in said, said
+    assert f"{LABEL[sensor]} healthy" in said, said
+    assert not all(_healthy(during + after, sensor)), "SYS_STATUS shows it"
+    assert all(_healthy(after, sensor)[-3:])
+    assert rig.service.sensor_faults.health[sensor].reconfigured == 1
+    assert _attitude_hz(after[-250:], 2.0) >= 0.9 * 25 or len(of_type(after, "ATTITUDE")) >= 90
