@@ -158,12 +158,15 @@ class L3gGyro:
         # One burst: OUT_TEMP, STATUS_REG, then X, Y, Z (§5.2 "status folded into the transaction").
         data = self.bus.read(self.addr, Reg.OUT_TEMP | AUTO_INCREMENT, 8)
         status = data[1]
-        if not status & STATUS_ZYXDA or self._settle.drop():
+        if not status & STATUS_ZYXDA:
+            self.timing.read(self.clock.now_s(), 0)
+            return []
+        if self._settle.drop():
             return []
         raw = struct.unpack_from("<3h", data, 2)
         temp_c = TEMP_REF_C - struct.unpack_from("b", data, 0)[0]
         now, overrun = self.clock.now_s(), bool(status & STATUS_ZYXOR)
-        t_s = self.timing.read(now, 1, self.timing.missed(now) if overrun else 1)[-1]
+        t_s = self.timing.read(now, 1, self.timing.made_since(now) if overrun else 1)[-1]
         return [self._sample(t_s, raw, temp_c, overrun)]
 
     def _read_fifo(self) -> list[GyroSample]:
@@ -171,6 +174,7 @@ class L3gGyro:
         full = bool(src & FIFO_SRC_OVRN)
         n = FIFO_DEPTH if full else src & FIFO_SRC_FSS
         if n == 0:
+            self.timing.read(self.clock.now_s(), 0)
             return []
         data = self.bus.read(self.addr, Reg.OUT_X_L | AUTO_INCREMENT, 6 * n)
         now = self.clock.now_s()
@@ -178,7 +182,7 @@ class L3gGyro:
             self._temp_c = TEMP_REF_C - struct.unpack("b", self.bus.read(self.addr, Reg.OUT_TEMP, 1))[0]
             self._temp_t_s = now
         # A full FIFO may have overwritten older samples: how many, the elapsed time says.
-        stamps = self.timing.read(now, n, self.timing.missed(now) if full else n)
+        stamps = self.timing.read(now, n, self.timing.made_since(now) if full else n)
         out = []
         for i in range(n):
             if self._settle.drop():

@@ -155,15 +155,19 @@ class Lsm6Gyro(_Lsm6Part):
 
     def read(self) -> list[GyroSample]:
         data = self.bus.read(self.addr, Reg.STATUS_REG, 10)     # IF_INC: plain sub-address (§5.1)
-        if not data[0] & STATUS_GDA or self._settle.drop():
+        if not data[0] & STATUS_GDA:
+            self.timing.read(self.clock.now_s(), 0)
+            return []
+        if self._settle.drop():
             return []
         temp_raw, gx, gy, gz = struct.unpack_from("<4h", data, 2)
         raw = (gx, gy, gz)
         now = self.clock.now_s()
         self.health.observe(raw, CLIP)
         s = self._scale
-        late = self._late(now)
-        t_s = self.timing.read(now, 1, self.timing.missed(now) if late else 1)[-1]
+        made = self.timing.made_since(now)              # no overrun flag outside the FIFO
+        late = made > 1
+        t_s = self.timing.read(now, 1, made)[-1]
         return [GyroSample(t_s, (gx * s, gy * s, gz * s), raw, TEMP_ZERO_C + temp_raw / self._temp_scale,
                            overrun=late)]
 

@@ -43,6 +43,8 @@ class SampleClock:
         self._k = -1                                 # index of the newest sample so far
         self._t0_s: float | None = None              # first read (origin of the fit)
         self._last_t_s: float | None = None
+        self._last_stamp_s: float | None = None
+        self._last_poll_s = -math.inf
         self._sums = [0.0] * 5                       # Σw, Σw·x, Σw·y, Σw·x², Σw·x·y
         self._edge: deque[tuple[float, int]] = deque()     # (t_read, newest k) of the last PHASE_S
 
@@ -60,18 +62,30 @@ class SampleClock:
         return (self.estimate and self._t0_s is not None and self._last_t_s is not None
                 and self._last_t_s - self._t0_s >= WARMUP_S)
 
-    def missed(self, t_read_s: float) -> int:
-        """Samples made since the last read, judged from the time (for a sensor that overran)."""
-        if self._last_t_s is None:
+    def made_since(self, t_read_s: float) -> int:
+        """Samples the chip has made since the last read, judged from the time: for a sensor
+        without a FIFO, which can only say "at least one" (and maybe "overrun"). On the measured
+        line the newest sample is less than a period old, so the count is the whole periods since
+        the last stamp; before that, the nearest whole number of periods since the last read."""
+        if self._last_stamp_s is None:
             return 1
-        return max(1, int(round((t_read_s - self._last_t_s) / self.period_s)))
+        T = self.period_s * (1 - MAX_ERROR) if not self.warmed_up else self._period_s
+        if self.warmed_up:
+            n = int(math.floor((t_read_s - self._last_stamp_s) / T + 0.2))
+        else:
+            n = int(round((t_read_s - self._last_t_s) / T))
+        # no more than could have come since the previous look at the chip, found empty or not
+        at_most = int(math.floor((t_read_s - self._last_poll_s) / T)) + 1
+        return max(1, min(n, at_most))
 
     def read(self, t_read_s: float, n: int, made: int | None = None) -> list[float]:
         """Stamps of the newest `n` of the `made` (default n) samples the chip made since the
         last read, which was at most one period before `t_read_s`'s newest sample."""
         made = n if made is None else max(made, n)
         if made <= 0:
+            self._last_poll_s = t_read_s             # an empty look: nothing new before this
             return []
+        self._last_poll_s = t_read_s
         self._k += made
         k = self._k
         if self._t0_s is None:
@@ -79,10 +93,13 @@ class SampleClock:
         self._fit(t_read_s, k)
         self._last_t_s = t_read_s
         if not self.warmed_up:
-            return [t_read_s - (n - 1 - i) * self.period_s for i in range(n)]
-        T = self._period_s
-        phase = min(t - kk * T for t, kk in self._edge)      # the band's lower edge
-        return [min(t_read_s, phase + (k - n + 1 + i) * T) for i in range(n)]
+            stamps = [t_read_s - (n - 1 - i) * self.period_s for i in range(n)]
+        else:
+            T = self._period_s
+            phase = min(t - kk * T for t, kk in self._edge)      # the band's lower edge
+            stamps = [min(t_read_s, phase + (k - n + 1 + i) * T) for i in range(n)]
+        self._last_stamp_s = stamps[-1]
+        return stamps
 
     # -- the fit ------------------------------------------------------------------------------------
     def _fit(self, t_s: float, k: int) -> None:

@@ -81,3 +81,27 @@ def test_a_silent_reset_is_found_and_the_whole_chip_configured_again_within_a_se
             assert h.reconfigured == 0, r
     after = poll_all(clock, board, 0.5)
     assert all(after[r] for r in ROLES), {r: len(v) for r, v in after.items()}
+
+
+@pytest.mark.parametrize("version, error", [("v1", 0.03), ("v1", -0.03), ("v3", 0.0), ("v5", 0.03), ("v5", -0.03)])
+def test_gyro_samples_are_stamped_on_the_chips_measured_rate(version, error):
+    """Jittery reads (1–15 ms apart, a 100 ms stall now and then where a FIFO holds the samples):
+    after the warm-up the driver's rate is the chip's true rate and each stamp its true instant."""
+    import random
+    rng = random.Random(5)
+    clock = FakeClock(1.0)
+    sim = SimBoard(clock, Still(), version=version, rate_errors={"gyro": error})
+    board = open_board(sim.bus, clock)
+    fifo = version != "v5" or getattr(board.gyro.config, "fifo", False)
+    stream = sim.gyro.gyro
+    worst_s, t_end = 0.0, clock.now_s() + 20.0
+    while clock.now_s() < t_end:
+        stall = fifo and rng.random() < 0.01
+        clock.advance(0.1 if stall else rng.uniform(0.001, 0.015 if fifo else 0.006))
+        got = board.read_gyro()
+        if got and board.gyro.timing.warmed_up:
+            worst_s = max(worst_s, abs(got[-1].t_s - stream.last_t_s))
+            true_period = 1.0 / sim.true_odr_hz("gyro")
+            assert all(b.t_s - a.t_s == pytest.approx(true_period, rel=2e-3) for a, b in zip(got, got[1:]))
+    assert board.gyro.timing.rate_hz == pytest.approx(sim.true_odr_hz("gyro"), rel=1e-3)
+    assert worst_s < 0.25 / board.rates_hz["gyro"], worst_s          # within a quarter period
