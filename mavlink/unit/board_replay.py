@@ -233,19 +233,13 @@ def replay_board(t_s: Iterable[float], gyro_rad_s: np.ndarray, accel_m_s2: np.nd
     world = RecordedWorld(t, np.asarray(gyro_rad_s, float), np.asarray(accel_m_s2, float),
                           np.asarray(mag_gauss, float), bws, errors, seed)
     clock = FakeClock(float(t[0]))
-    sim = SimBoard(clock, Still(), errors, seed=seed, version=version)
+    # each chip's oscillator error drawn by the simulator from the seed (ahrs.sim.board)
+    sim = SimBoard(clock, Still(), errors, seed=seed, version=version, rate_tolerance=residual.oscillator)
     sim.world = world
     rng = random.Random(seed * 7 + 3)
-    true_rates: dict[str, float] = {}
     produced: list[float] = []
     for role in ("gyro", "accel", "mag"):
-        chip = sim.chip(role)
-        chip.world = world
-        if getattr(chip, "_replay_rate", None) is None:      # one oscillator per chip, all its streams
-            chip._replay_rate = 1.0 + rng.uniform(-residual.oscillator, residual.oscillator)
-            for stream in chip.streams:
-                stream.odr_hz = _scaled(stream.odr_hz, chip._replay_rate)
-        true_rates[role] = _odr(getattr(config, role), role) * chip._replay_rate
+        sim.chip(role).world = world
     gstream = getattr(sim.gyro, "gyro")
     make = gstream.make
 
@@ -279,6 +273,8 @@ def replay_board(t_s: Iterable[float], gyro_rad_s: np.ndarray, accel_m_s2: np.nd
             empty += 1
             next_poll = clock.now_s() + (POLL_RETRY if empty <= POLL_RETRIES else 1.0) * period
     rows = tap.rows
+    true_rates = {role: _odr(getattr(config, role), role) * sim.chip(role).rate_factor()
+                  for role in ("gyro", "accel", "mag")}
     nan3 = (math.nan, math.nan, math.nan)
     return Result(
         t_true_s=np.array(stamps, float),
@@ -288,10 +284,3 @@ def replay_board(t_s: Iterable[float], gyro_rad_s: np.ndarray, accel_m_s2: np.nd
         mag_gauss=np.array([r[3] or nan3 for r in rows], float).reshape(-1, 3),
         q_ned_sensor=np.array([r[4] for r in rows], float).reshape(-1, 4),
         rates_hz=true_rates)
-
-
-def _scaled(odr_fn, factor: float):
-    def odr_hz():
-        v = odr_fn()
-        return None if v is None else v * factor
-    return odr_hz
