@@ -50,3 +50,4 @@ class Estimate:
     mag_ignored: bool = False      # the newest magnetometer sample was not used (disturbance, absurd)
     rejected: int = 0              # samples dropped so far: non-finite, absurd, time not increasing
     dt_clamped: int = 0            # sample gaps longer than the filter's max_dt_s so far
+    saturated: int = 0             # gyro and accelerometer samples at their full scale so far

@@ -8,9 +8,13 @@
   taken (one bogus future time cannot freeze a sensor for ever); that sample is marked in
   `resynced` and the filter restarts that sensor's dt from it.
 - A sample at the configured full scale (`set_ranges`) is saturated: the true value is somewhere
-  beyond it. An accelerometer sample with any axis at ≥ 98 % of its range is not trusted (the
-  filter skips it and says `accel_ignored`); a saturated gyro sample is kept (there is nothing
-  better to integrate) and counted in `gyro_saturated`.
+  beyond it. It is recognised and counted (`accel_saturated`, `gyro_saturated`) and marked
+  (`accel_saturated_now`), and passed on *as it is*. Measured (bench/broad_board.py, BROAD 16 fast
+  translation through a v5 at the paper's ±2 g, 15 % of the samples clipped): dropping the
+  clipped accelerometer samples gives 76° total RMSE, dropping whole episodes 43–55°, feeding a
+  neutral value in their place 73°, using them as they are 28° (VQF 30°): the clipped half-cycles
+  of a shake still point the right way, the unclipped ones alone are biased. The fix for clipping is
+  the range: the default ("accuracy") profile uses ±8/±16 g, where these recordings do not clip.
 """
 from __future__ import annotations
 
@@ -48,6 +52,7 @@ class SampleGuard:
         self.gyro_saturated = 0
         self.accel_saturated = 0
         self.accel_ignored = False
+        self.accel_saturated_now = False
 
     def set_ranges(self, gyro_rad_s: float | None = None, accel_m_s2: float | None = None) -> None:
         """The configured full scales (per axis); None or inf = unknown (no saturation test)."""
@@ -91,7 +96,7 @@ class SampleGuard:
             elif max(abs(gyro[0]), abs(gyro[1]), abs(gyro[2])) >= self.gyro_clip_rad_s:
                 self.gyro_saturated += 1
         if accel is not None:
-            self.accel_ignored = False
+            self.accel_ignored = self.accel_saturated_now = False
             if not _finite3(accel) or math.hypot(*accel) > ACCEL_ABSURD_M_S2:
                 self.rejected += 1
                 self.accel_ignored = True
@@ -100,8 +105,7 @@ class SampleGuard:
                 accel = None
             elif max(abs(accel[0]), abs(accel[1]), abs(accel[2])) >= self.accel_clip_m_s2:
                 self.accel_saturated += 1
-                self.accel_ignored = True
-                accel = None
+                self.accel_saturated_now = True
         if mag is not None:
             n = math.hypot(*mag) if _finite3(mag) else math.nan     # hypot: no overflow
             if not 0.0 < n <= MAG_ABSURD:

@@ -44,6 +44,7 @@ from dataclasses import dataclass
 
 from ..types import Estimate, Quat, Vec3
 from .guard import SampleGuard
+from .hard_iron import HardIronEstimator
 
 SQRT2 = math.sqrt(2.0)
 TWO_PI = 2.0 * math.pi
@@ -77,6 +78,10 @@ class QuaternionSettings:
     mag_new_min_rate_rad_s: float = math.radians(20.0)
     mag_ref_at_rest: bool = True          # learn the first reference at rest too
     max_dt_s: float = 0.1                 # longer gaps are clamped (and flagged)
+    hard_iron: bool = True                # learn the residual hard iron on line (hard_iron.py)
+    hard_iron_tau_s: float = 60.0         # its least-squares window
+    hard_iron_coverage: float = 0.03      # spread (over r²) a direction needs before it is learned
+    hard_iron_max_frac: float = 0.25      # bound: |offset| <= this × field norm
 
     def __post_init__(self):
         for name in ("tau_accel_s", "tau_mag_s", "rest_tau_s", "mag_ref_tau_s", "max_dt_s", "rest_commit_s"):
@@ -114,6 +119,9 @@ class QuaternionFilter:
     def __init__(self, settings: QuaternionSettings | None = None):
         self.settings = settings or QuaternionSettings()
         self._guard = SampleGuard()
+        s = self.settings
+        self._hi = HardIronEstimator(s.hard_iron_tau_s, coverage=s.hard_iron_coverage,
+                                     max_frac=s.hard_iron_max_frac) if s.hard_iron else None
         self.reset()
 
     def set_ranges(self, gyro_rad_s: float | None = None, accel_m_s2: float | None = None) -> None:
@@ -135,6 +143,8 @@ class QuaternionFilter:
         self._t_mag: float | None = None
         self._dt_clamped = 0
         self._guard.reset()
+        if self._hi is not None:
+            self._hi.reset()
         # accelerometer low-pass in I: growing-window mean until tau, then Butterworth (DF2T)
         self._acc_n = 0
         self._acc_init_s = 0.0
@@ -203,6 +213,8 @@ class QuaternionFilter:
             self._mag_disturbed = self._mag_ignored = False
             self._mag_reject_t_s = 0.0
             self._mag_adopt = True
+            if self._hi is not None:
+                self._hi.reset()
 
     # ---- update -------------------------------------------------------------------------------
     def update(self, t_s: float, gyro_rad_s: Vec3 | None, accel_m_s2: Vec3 | None,
@@ -444,7 +456,12 @@ class QuaternionFilter:
         s = self.settings
         dt = self._dt(t_s, self._t_mag)
         self._t_mag = t_s
-        mx, my, mz = m
+        hi = self._hi
+        if hi is not None:
+            o = hi.offset
+            mx, my, mz = m[0] - o[0], m[1] - o[1], m[2] - o[2]
+        else:
+            mx, my, mz = m
         norm = math.sqrt(mx * mx + my * my + mz * mz)
         if norm == 0.0:
             return
@@ -484,6 +501,8 @@ class QuaternionFilter:
             d += TWO_PI
         self._delta = d
         self._cd, self._sd = math.cos(0.5 * d), math.sin(0.5 * d)
+        if hi is not None and dt > 0.0 and not self._mag_disturbed and not self._mag_ignored:
+            hi.add(m, dt)                            # only fields judged undisturbed teach the offset
 
     def _mag_disturbance(self, dt: float, norm: float, dip: float, k: float) -> float:
         """Norm/dip test against a learned reference (as VQF); returns the heading gain to use."""
@@ -559,12 +578,18 @@ class QuaternionFilter:
         return Estimate(t_s=self._t_s, q_ned_sensor=self.q_ned_sensor(), rate_rad_s=self._rate,
                         converged=self._started and self._acc_init_s >= self.settings.tau_accel_s,
                         accel_ignored=self._guard.accel_ignored, mag_ignored=self._mag_ignored,
-                        rejected=self._guard.rejected, dt_clamped=self._dt_clamped)
+                        rejected=self._guard.rejected, dt_clamped=self._dt_clamped,
+                        saturated=self._guard.accel_saturated + self._guard.gyro_saturated)
 
     @property
     def bias_rad_s(self) -> Vec3:
         """The current gyro bias estimate (sensor frame)."""
         return self._bias
+
+    @property
+    def mag_offset(self) -> Vec3:
+        """The residual hard iron learned on line (magnetometer units, sensor frame; 0 when off)."""
+        return self._hi.offset if self._hi is not None else (0.0, 0.0, 0.0)
 
     @property
     def at_rest(self) -> bool:

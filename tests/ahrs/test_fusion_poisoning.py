@@ -82,29 +82,18 @@ def test_zero_and_negative_dt_never_reach_the_update(name):
 
 
 @pytest.mark.parametrize("name", FILTER_NAMES)
-def test_saturated_accelerometer_is_not_trusted(name):
+def test_saturated_samples_are_recognised(name):
     f = make_filter(name)
     f.set_ranges(math.radians(2000), 2 * G)
-    for i in range(300):
+    for i in range(100):
         f.update(i * 0.01, *FLAT)
-    tilt = _tilt_deg(f.estimate().q_ned_sensor)
-    # a fast motion clips one axis at +2 g for half a second while the board does not turn
-    for i in range(50):
-        f.update(3.0 + i * 0.01, (0.0, 0.0, 0.0), (2 * G, 0.0, 0.5 * G), FLAT[2])
-        assert f.estimate().accel_ignored
-    assert _tilt_deg(f.estimate().q_ned_sensor) == pytest.approx(tilt, abs=0.2)
-    f.update(3.6, *FLAT)
-    assert not f.estimate().accel_ignored
-
-
-def test_without_ranges_the_same_sample_tilts_the_estimate():
-    """The control for the test above: unsaturated by configuration, the sample is believed."""
-    f = make_filter("paper")
-    for i in range(300):
-        f.update(i * 0.01, *FLAT)
-    for i in range(50):
-        f.update(3.0 + i * 0.01, (0.0, 0.0, 0.0), (2 * G, 0.0, 0.5 * G), FLAT[2])
-    assert _tilt_deg(f.estimate().q_ned_sensor) > 20.0
+    assert f.estimate().saturated == 0
+    f.update(1.0, (math.radians(1999), 0.0, 0.0), (2 * G, 0.0, 0.5 * G), FLAT[2])
+    f.update(1.01, *FLAT)
+    assert f.estimate().saturated == 2               # one gyro, one accelerometer sample
+    g = make_filter(name)                            # without ranges nothing is called saturated
+    g.update(0.0, (math.radians(1999), 0.0, 0.0), (2 * G, 0.0, 0.5 * G), FLAT[2])
+    assert g.estimate().saturated == 0
 
 
 def test_gaps_are_counted_in_the_estimate():

@@ -1,0 +1,105 @@
+"""On-line estimate of the residual hard iron a calibration left (issue 18 part 3).
+
+A constant offset h in the magnetometer puts its samples on a sphere |m - h| = r around h as the
+board turns (SPEC §2's sphere model, here with the calibration already applied, so only a small
+residual is left). The linear form 2·m·h + c = |m|² (c = r² - |h|²) is fitted by least squares
+over an exponentially forgotten window (`tau_s`), accumulated per sample in plain floats and
+solved every `solve_s`.
+
+The estimate is trusted only where the rotations cover it: the spread of the samples (the
+eigenvalues of their covariance over r²) must reach `coverage` along a direction before h moves
+along it, so turns about one axis (a vehicle, a board on a table) learn the two horizontal
+components and leave the third alone. It is bounded (|h| <= `max_frac`·r), it moves towards the
+fit with time constant `follow_s` (no heading jumps), and the filter feeds it only samples it
+judged undisturbed, so a magnet passing by is not learned as an offset.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..types import Vec3
+
+
+class HardIronEstimator:
+    def __init__(self, tau_s: float = 60.0, solve_s: float = 1.0, coverage: float = 0.03,
+                 max_frac: float = 0.25, follow_s: float = 5.0, min_span_s: float = 10.0):
+        self.tau_s, self.solve_s, self.coverage = tau_s, solve_s, coverage
+        self.max_frac, self.follow_s, self.min_span_s = max_frac, follow_s, min_span_s
+        self.reset()
+
+    def reset(self) -> None:
+        self.offset: Vec3 = (0.0, 0.0, 0.0)          # the estimate in use (filter units)
+        self._target = np.zeros(3)
+        self._s = [0.0] * 14                         # forgotten sums, see add()
+        self._span_s = 0.0
+        self._since_solve_s = 0.0
+        self.accepted = 0                            # solves that moved the estimate
+        self.observable = 0                          # directions covered at the last solve (0..3)
+
+    def add(self, m: Vec3, dt_s: float) -> None:
+        """One undisturbed raw sample taken `dt_s` after the previous one."""
+        if dt_s <= 0.0:
+            return
+        f = math.exp(-dt_s / self.tau_s)
+        s = self._s
+        x, y, z = m
+        q = x * x + y * y + z * z
+        vals = (1.0, x, y, z, x * x, y * y, z * z, x * y, x * z, y * z, q, x * q, y * q, z * q)
+        for i in range(14):
+            s[i] = f * s[i] + vals[i]
+        self._span_s += dt_s
+        self._since_solve_s += dt_s
+        if self._since_solve_s >= self.solve_s:
+            self._since_solve_s = 0.0
+            self._solve()
+        if self.follow_s > 0.0:
+            k = 1.0 - math.exp(-dt_s / self.follow_s)
+            o, t = self.offset, self._target
+            self.offset = (o[0] + k * (t[0] - o[0]), o[1] + k * (t[1] - o[1]), o[2] + k * (t[2] - o[2]))
+
+    def _solve(self) -> None:
+        n, sx, sy, sz, sxx, syy, szz, sxy, sxz, syz, sq, sxq, syq, szq = self._s
+        if n <= 10.0 or self._span_s < self.min_span_s:
+            return
+        mean = np.array([sx, sy, sz]) / n
+        second = np.array([[sxx, sxy, sxz], [sxy, syy, syz], [sxz, syz, szz]]) / n
+        cov = second - np.outer(mean, mean)
+        r2 = float(sq / n - mean @ (2 * self._target) + self._target @ self._target)
+        if not r2 > 0.0:
+            return
+        w, v = np.linalg.eigh(cov / r2)
+        obs = v[:, w >= self.coverage]
+        self.observable = obs.shape[1]
+        if self.observable == 0:
+            return
+        # least squares in (u, c) with h = target + obs·u: rows 2·mᵀ(target + obs·u) + c = |m|²
+        a_m = np.array([[sxx, sxy, sxz], [sxy, syy, syz], [sxz, syz, szz]])       # Σ m mᵀ
+        b_m = np.array([sxq, syq, szq])                                              # Σ m |m|²
+        h0 = self._target
+        # normal equations of the 4-parameter problem in p = (h, c), then restricted to obs
+        ata = np.zeros((4, 4))
+        ata[:3, :3] = 4.0 * a_m
+        ata[:3, 3] = ata[3, :3] = 2.0 * np.array([sx, sy, sz])
+        ata[3, 3] = n
+        atb = np.concatenate([2.0 * b_m, [sq]])
+        t = np.zeros((4, self.observable + 1))
+        t[:3, :self.observable] = obs
+        t[3, self.observable] = 1.0
+        p0 = np.concatenate([h0, [0.0]])
+        lhs = t.T @ ata @ t
+        rhs = t.T @ (atb - ata @ p0)
+        try:
+            sol = np.linalg.solve(lhs, rhs)
+        except np.linalg.LinAlgError:
+            return
+        h = h0 + obs @ sol[:self.observable]
+        r = math.sqrt(max(float(sol[-1] + h @ h), 0.0))
+        if not (np.all(np.isfinite(h)) and r > 0.0):
+            return
+        norm = float(np.linalg.norm(h))
+        if norm > self.max_frac * r:                 # bounded: a larger offset is not a residual
+            h = h * (self.max_frac * r / norm)
+        self._target = h
+        self.accepted += 1
