@@ -1,6 +1,6 @@
 """Benchmark `serve` on the simulated board at default rates (issue 6).
 
-    python bench/bench_service.py [--seconds 20]
+    python bench/bench_service.py [--seconds 20] [--version v1] [--profile accuracy|paper]
 
 Runs the real service (build_unit, simulated MinIMU-9 v1, demo motion) in its own thread with a
 udpout link to a receiver in a separate process (so it does not share the service's GIL), and
@@ -24,7 +24,7 @@ import threading
 import time
 
 from ahrs.clock import MonotonicClock  # noqa: E402
-from ahrs.drivers.minimu9 import open_board  # noqa: E402
+from ahrs.drivers.minimu9 import DEFAULT_PROFILE, PROFILES, open_board  # noqa: E402
 from ahrs.sim.board import SimBoard  # noqa: E402
 from mavlink.protocol.codec import Decoder  # noqa: E402
 from mavlink.protocol.links import open_link, parse_link  # noqa: E402
@@ -90,6 +90,9 @@ def pct(values, p):
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=20.0)
+    ap.add_argument("--version", default="v1", help="simulated MinIMU-9 version")
+    ap.add_argument("--profile", default=DEFAULT_PROFILE, choices=tuple(PROFILES),
+                    help="board configuration profile (default: the service's)")
     args = ap.parse_args()
 
     warmup_s = 2.0
@@ -99,9 +102,9 @@ def main() -> int:
     receiver.start()
     port = port_rx.recv()
     clock = MonotonicClock()
-    sim = SimBoard(clock)
+    sim = SimBoard(clock, version=args.version)
     bus = TimedBus(sim.bus)
-    board = open_board(bus, clock)
+    board = open_board(bus, clock, args.version, PROFILES[args.profile][args.version])
     service = build_unit(board, clock, [open_link(parse_link(f"udpout:127.0.0.1:{port}"), clock)], Registry())
     latencies_s: list[float] = []
     sends_s: list[float] = []
@@ -135,7 +138,7 @@ def main() -> int:
     tx_dev = [abs((b - a) - period_s) for a, b in zip(sends_s, sends_s[1:])]
     rx_dev = [abs((b[0] - a[0]) - period_s) for a, b in zip(arrivals, arrivals[1:])]
     tb_dev = [abs((b[1] - a[1]) / 1000 - period_s) for a, b in zip(arrivals, arrivals[1:])]
-    print(f"serve on the simulated board, default rates, {elapsed:.1f} s measured after {warmup_s:.0f} s warm-up")
+    print(f"serve on the simulated {args.version}, profile {args.profile}, gyro {board.rates_hz['gyro']:g} Hz, {elapsed:.1f} s measured after {warmup_s:.0f} s warm-up")
     print(f"CPU, service thread total : {100 * cpu / elapsed:5.2f} % of one core")
     print(f"  of which the simulator  : {100 * sim_cpu / elapsed:5.2f} %")
     print(f"  serve without simulator : {100 * (cpu - sim_cpu) / elapsed:5.2f} %")

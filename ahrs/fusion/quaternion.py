@@ -78,7 +78,8 @@ class QuaternionSettings:
     mag_new_min_rate_rad_s: float = math.radians(20.0)
     mag_ref_at_rest: bool = True          # learn the first reference at rest too
     max_dt_s: float = 0.1                 # longer gaps are clamped (and flagged)
-    hard_iron: bool = True                # learn the residual hard iron on line (hard_iron.py)
+    hard_iron: bool = False               # learn the residual hard iron on line (hard_iron.py); off:
+                                          # on BROAD as recorded it costs 1.98° -> 2.44° (fast motion)
     hard_iron_tau_s: float = 60.0         # its least-squares window
     hard_iron_coverage: float = 0.03      # spread (over r²) a direction needs before it is learned
     hard_iron_max_frac: float = 0.25      # bound: |offset| <= this × field norm
