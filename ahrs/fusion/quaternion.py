@@ -120,10 +120,16 @@ class QuaternionFilter:
     def __init__(self, settings: QuaternionSettings | None = None):
         self.settings = settings or QuaternionSettings()
         self._guard = SampleGuard()
+        self._lead_s = 0.0
         s = self.settings
         self._hi = HardIronEstimator(s.hard_iron_tau_s, coverage=s.hard_iron_coverage,
                                      max_frac=s.hard_iron_max_frac) if s.hard_iron else None
         self.reset()
+
+    def set_delay(self, delay_s: float) -> None:
+        """The gyro's known filter delay (its group delay, s): the orientation reported is carried
+        forward by the current rate over it, so it is not late by the chip's filter (issue 18)."""
+        self._lead_s = max(0.0, float(delay_s)) if math.isfinite(delay_s) else 0.0
 
     def set_ranges(self, gyro_rad_s: float | None = None, accel_m_s2: float | None = None) -> None:
         """The board's configured full scales: samples at them are saturated (see `guard`)."""
@@ -572,6 +578,14 @@ class QuaternionFilter:
         x = aw * bx + ax * bw + ay * bz - az * by
         y = aw * by - ax * bz + ay * bw + az * bx
         z = aw * bz + ax * by - ay * bx + az * bw
+        lead = self._lead_s
+        if lead:                                     # ⊗ exp(ω·lead/2), small angle, sensor side
+            rx, ry, rz = self._rate
+            vx, vy, vz = 0.5 * lead * rx, 0.5 * lead * ry, 0.5 * lead * rz
+            w, x, y, z = (w - x * vx - y * vy - z * vz, x + w * vx + y * vz - z * vy,
+                          y - x * vz + w * vy + z * vx, z + x * vy - y * vx + w * vz)
+            r = 1.0 / math.sqrt(w * w + x * x + y * y + z * z)
+            w, x, y, z = w * r, x * r, y * r, z * r
         c, s = self._cd, self._sd
         return (c * w - s * z, c * x - s * y, c * y + s * x, c * z + s * w)
 

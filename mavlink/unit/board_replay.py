@@ -34,6 +34,7 @@ from ahrs.sim.motion import MotionState, Still
 from ahrs.sim.world import G_M_S2, World
 from ahrs.types import Vec3
 
+from .chip_filters import _ACCEL_DENSITY_G, _GYRO_DENSITY_DPS, _MAG_NOISE_GAUSS, _odr, bandwidth_hz, tell_delay
 from .sampler import Sampler
 from .service import POLL_LEAD, POLL_RETRIES, POLL_RETRY
 
@@ -57,40 +58,6 @@ class Residual:
 
 
 # ---- chip facts the replay needs beyond the register models (datasheet values) ----------------
-# Gyro bandwidth (Hz) by (ODR, CTRL_REG1 BW code): L3G4200D datasheet Table 21; L3GD20 Table 21
-# (95/190/380/760 Hz); L3GD20H Table 20 (100/200/400/800 Hz with LOW_ODR = 0).
-_L3G_BW = {100: (12.5, 25, 25, 25), 200: (12.5, 25, 50, 70), 400: (20, 25, 50, 110), 800: (30, 35, 50, 110),
-           95: (12.5, 25, 25, 25), 190: (12.5, 25, 50, 70), 380: (20, 25, 50, 100), 760: (30, 35, 50, 100)}
-# Noise densities (datasheet "rate noise density" / "acceleration noise density"): dps/√Hz, g/√Hz.
-_GYRO_DENSITY_DPS = {"L3G4200D": 0.03, "L3GD20": 0.03, "L3GD20H": 0.011, "LSM6DS33": 0.007, "LSM6DSO": 0.0038}
-_ACCEL_DENSITY_G = {"LSM303DLH": 220e-6, "LSM303DLM": 220e-6, "LSM303DLHC": 220e-6, "LSM303D": 150e-6,
-                    "LSM6DS33": 90e-6, "LSM6DSO": 70e-6}
-# Magnetometer RMS noise (gauss): LIS3MDL datasheet Table 2 (UHP, ±4..±16 G ≈ 3–4 mG); the
-# LSM303 family ≈ 5 mG at its low ranges (datasheets give resolution only; measured boards agree).
-_MAG_NOISE_GAUSS = {"LIS3MDL": 0.004, "LSM303D": 0.005, "LSM303DLH": 0.005, "LSM303DLM": 0.005,
-                    "LSM303DLHC": 0.005}
-
-
-def _odr(cfg, role: str) -> float:
-    if role == "accel":
-        return float(getattr(cfg, "odr_hz", None) or cfg.accel_odr_hz)
-    if role == "mag":
-        return float(getattr(cfg, "odr_hz", None) or cfg.mag_odr_hz)
-    return float(cfg.odr_hz)
-
-
-def bandwidth_hz(chip: str, role: str, cfg) -> float:
-    """The -3 dB bandwidth of the chip's output for configuration `cfg` (datasheet)."""
-    odr = _odr(cfg, role)
-    if role == "gyro" and chip.startswith("L3G"):
-        return float(_L3G_BW[int(odr)][cfg.bandwidth_code])
-    if role == "gyro":                                   # LSM6 gyro LPF1 default: about ODR/3
-        return odr / 3.0
-    if chip == "LSM303D" and role == "accel":            # ODR/2 digital filter behind the 773 Hz AA
-        return odr / 2.0
-    return odr / 2.0                                     # accel digital LPF and mag averaging: ODR/2
-
-
 def _lowpass(x: np.ndarray, fs_hz: float, fc_hz: float) -> np.ndarray:
     """Second-order Butterworth low-pass (bilinear), run causally, started at the first value."""
     if fc_hz >= 0.45 * fs_hz:
@@ -250,6 +217,7 @@ def replay_board(t_s: Iterable[float], gyro_rad_s: np.ndarray, accel_m_s2: np.nd
 
     board = minimu9.open_board(sim.bus, clock, version, config)
     tell_ranges(filt, config)
+    tell_delay(filt, board)
     tap = _Tap(filt)
     sampler = Sampler(board, tap, SensorModels(), clock)
     period = sampler.period_s
