@@ -138,7 +138,8 @@ def main() -> int:
     tx_dev = [abs((b - a) - period_s) for a, b in zip(sends_s, sends_s[1:])]
     rx_dev = [abs((b[0] - a[0]) - period_s) for a, b in zip(arrivals, arrivals[1:])]
     tb_dev = [abs((b[1] - a[1]) / 1000 - period_s) for a, b in zip(arrivals, arrivals[1:])]
-    print(f"serve on the simulated {args.version}, profile {args.profile}, gyro {board.rates_hz['gyro']:g} Hz, {elapsed:.1f} s measured after {warmup_s:.0f} s warm-up")
+    print(f"serve on the simulated {args.version}, profile {args.profile}, gyro {board.rates_hz['gyro']:g} Hz, "
+          f"{elapsed:.1f} s measured after {warmup_s:.0f} s warm-up")
     print(f"CPU, service thread total : {100 * cpu / elapsed:5.2f} % of one core")
     print(f"  of which the simulator  : {100 * sim_cpu / elapsed:5.2f} %")
     print(f"  serve without simulator : {100 * (cpu - sim_cpu) / elapsed:5.2f} %")

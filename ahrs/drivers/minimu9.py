@@ -85,8 +85,8 @@ PAPER_CONFIGS: dict[str, BoardConfig] = {
                       lsm6.Lsm6AccelConfig(417, 2, chip="LSM6DSO"), lis3mdl.Lis3mdlConfig()),
 }
 
-# Chosen for accuracy on a handheld or vehicle-mounted unit (issue 18): the gyro at about 200 Hz
-# with a 50 Hz bandwidth (L3G: BW code 2; ~4.5 ms of filter delay instead of the paper's ~18 ms at
+# Chosen for accuracy on a handheld or vehicle-mounted unit (issue 18): the L3G gyros at about
+# 200 Hz with a 50 Hz bandwidth (BW code 2; ~4.5 ms of filter delay instead of the paper's ~18 ms at
 # 12.5 Hz), the accelerometer at ±8 g or ±16 g (the paper's ±2 g clips 2-22 % of fast motion), BDU
 # on everywhere (no torn samples), magnetometers at their fastest low-noise rate.
 _LSM303D_ACC = lsm303d.Lsm303dConfig(accel_range_g=16, mag_range_gauss=4)
@@ -102,9 +102,11 @@ ACCURACY_CONFIGS: dict[str, BoardConfig] = {
                       lsm303.MagConfig(220, 5.6, chip="LSM303DLHC")),
     "v3": BoardConfig(l3g.L3gConfig(200, 2000, bandwidth_code=0b10, bdu=True, chip="L3GD20H"),
                       _LSM303D_ACC, _LSM303D_ACC),
-    "v5": BoardConfig(lsm6.Lsm6GyroConfig(208, 2000, chip="LSM6DS33"),
+    # LSM6 gyro at 104 Hz (bandwidth ~35 Hz): without the chip's FIFO the poller loses ~0.8 % of
+    # the samples at 208 Hz (measured by bench/broad_board.py: 07 fast rotation 9.1° vs 4.7°)
+    "v5": BoardConfig(lsm6.Lsm6GyroConfig(104, 2000, chip="LSM6DS33"),
                       lsm6.Lsm6AccelConfig(416, 16, chip="LSM6DS33"), lis3mdl.Lis3mdlConfig()),
-    "v6": BoardConfig(lsm6.Lsm6GyroConfig(208, 2000, chip="LSM6DSO"),
+    "v6": BoardConfig(lsm6.Lsm6GyroConfig(104, 2000, chip="LSM6DSO"),
                       lsm6.Lsm6AccelConfig(417, 16, chip="LSM6DSO"), lis3mdl.Lis3mdlConfig()),
 }
 # Selectable configuration profiles: "paper" (SPEC §1, the paper's settings) and "accuracy" (the default).
