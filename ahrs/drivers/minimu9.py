@@ -416,8 +416,12 @@ class MinImu9:
 
 
 def open_board(bus: I2CBus, clock: Clock, version: str | None = None,
-               config: BoardConfig | None = None) -> MinImu9:
-    """Detect (or, with `version`, assume) the board on `bus`, configure it and return it."""
-    board = MinImu9(bus, clock, detect(bus, version), config)
+               config: BoardConfig | None = None, profile: str = DEFAULT_PROFILE) -> MinImu9:
+    """Detect (or, with `version`, assume) the board on `bus`, configure it and return it; without
+    `config`, the configuration of `profile` ("accuracy" or "paper", PROFILES) for that version."""
+    if profile not in PROFILES:
+        raise ValueError(f"unknown configuration profile {profile!r}; choose one of {', '.join(PROFILES)}")
+    info = detect(bus, version)
+    board = MinImu9(bus, clock, info, config or PROFILES[profile][info.version])
     board.configure()
     return board

@@ -2,7 +2,7 @@
 
     minimu-ahrs replay --input IN.csv|IN.tlog --output OUT.csv [--params FILE.parm]
                        [--filter NAME] [--set KEY=VALUE ...]
-    minimu-ahrs replay --board v1|v2|v3|v5|v6 [--profile accuracy|paper] [--seed N]
+    minimu-ahrs replay --board v1|v2|v3|v5|v6 [--board-config accuracy|paper] [--seed N]
                        [--mag-unit uT|gauss] [--no-residual] --input TRUTH.csv --output OUT.csv
 
 With `--board`, the CSV is taken as the true physical signals (every sensor in every row, any high
@@ -49,7 +49,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="override one filter setting (float, int or true/false); repeatable")
     parser.add_argument("--board", choices=("v0", "v1", "v2", "v3", "v5", "v6"),
                         help="run the CSV (true signals) through this simulated MinIMU-9 version and its drivers")
-    parser.add_argument("--profile", default=None, choices=("accuracy", "paper"),
+    parser.add_argument("--board-config", default=None, choices=("accuracy", "paper"),
                         help="with --board: the board configuration (default accuracy; paper = SPEC §1's settings)")
     parser.add_argument("--seed", type=int, default=0,
                         help="with --board: draws the chips' rate errors, calibration residual and noise")
@@ -147,7 +147,7 @@ def _board_run(args: argparse.Namespace) -> int:
     vec = lambda k: np.array([r[k] for r in rows], float)   # noqa: E731
     mag = vec(4) / (UT_PER_GAUSS if args.mag_unit == "uT" else 1.0)
     filt = make_filter(args.filter or DEFAULT_FILTER, **_parse_settings(args.set))
-    profile = args.profile or DEFAULT_PROFILE
+    profile = args.board_config or DEFAULT_PROFILE
     res = replay_board(t, vec(2), vec(3), mag, filt, args.board, PROFILES[profile][args.board], args.seed,
                        Residual.none() if args.no_residual else Residual())
     q = res.at(t)

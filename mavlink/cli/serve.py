@@ -28,6 +28,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="force the MinIMU-9 version (v0, v1, v2, v3, v5, v6) instead of detecting it by "
                         "WHO_AM_I: each chip must still answer (see `minimu-ahrs probe`)")
     p.add_argument("--seed", type=int, default=0, help="simulator seed (with --imu sim)")
+    p.add_argument("--board-config", default="accuracy", choices=("accuracy", "paper"),
+                   help="board configuration: accuracy (default: ~200 Hz gyro with a 50 Hz bandwidth, "
+                        "±8/16 g) or paper (SPEC §1's exact settings: 100 Hz gyro, 12.5 Hz bandwidth, ±2 g)")
     p.add_argument("--profile", choices=[p.name.lower() for p in Profile],
                    help="identity (parameter MAV_PROFILE): standalone vehicle at compid 1 (default), "
                         "peripheral beside a flight controller (compid 200, autopilot INVALID), or "
@@ -74,7 +77,8 @@ def run(args: argparse.Namespace) -> int:
     for name, value in identity_overrides(args).items():
         registry.set(name, value)
     specs = [parse_link(text) for text in (args.mavlink or [DEFAULT_LINK])]
-    _, board, _ = open_imu(args.imu, clock, version=args.board, seed=args.seed)
+    _, board, _ = open_imu(args.imu, clock, version=args.board, seed=args.seed,
+                           config_profile=getattr(args, "board_config", "accuracy"))
     log.info("board %s on %s: gyro %s, accel %s, mag %s", board.info.version, args.imu,
              board.info.gyro, board.info.accel, board.info.mag)
     links = [open_link(spec, clock) for spec in specs]
