@@ -1,0 +1,55 @@
+"""The filter's own flags reach the unit's health (SYS_STATUS bits, STATUSTEXT reasons; issue 13/16)."""
+from __future__ import annotations
+
+import math
+
+from ahrs.clock import FakeClock
+from ahrs.drivers.minimu9 import open_board
+from ahrs.sim.board import SimBoard
+from ahrs.sim.motion import Still
+from mavlink.unit.compose import build_unit
+from params.registry import Registry
+
+
+def _run(service, clock, seconds):
+    end = clock.now_s() + seconds
+    while clock.now_s() < end:
+        nxt = service.tick()
+        clock.set(max(clock.now_s() + 1e-4, min(nxt, end)))
+
+
+def test_dropped_samples_make_the_ahrs_unhealthy_for_a_while_and_say_why():
+    clock = FakeClock(10.0)
+    sim = SimBoard(clock, Still(), version="v5")
+    service = build_unit(open_board(sim.bus, clock), clock, [], Registry())
+    try:
+        filt = service.sampler.filter
+        assert filt._lead_s > 0.0                      # compose told it the gyro's delay
+        assert math.isfinite(filt._guard.accel_clip_m_s2)   # ... and the full scales
+        _run(service, clock, 4.0)
+        assert "ahrs" in service.health.healthy
+        filt.update(clock.now_s(), (math.nan, 0.0, 0.0), None, None)    # one poisoned sample
+        _run(service, clock, 0.5)
+        assert "ahrs" not in service.health.healthy
+        assert "bad samples dropped" in service.health.reasons["ahrs"]
+        assert all(math.isfinite(c) for c in filt.estimate().q_ned_sensor)
+        _run(service, clock, 6.0)                      # held FILTER_HOLD_S, then healthy again
+        assert "ahrs" in service.health.healthy
+    finally:
+        service.close()
+
+
+def test_an_ignored_magnetometer_is_an_unhealthy_mag():
+    clock = FakeClock(10.0)
+    sim = SimBoard(clock, Still(), version="v1")
+    service = build_unit(open_board(sim.bus, clock), clock, [], Registry())
+    try:
+        _run(service, clock, 8.0)
+        assert "mag" in service.health.healthy
+        sim.world.field_ned_gauss = (0.6, 0.3, 0.1)    # a magnet arrives: norm and dip change
+        _run(service, clock, 2.0)
+        assert service.sampler.filter.estimate().mag_ignored
+        assert "mag" not in service.health.healthy
+        assert "magnetic disturbance" in service.health.reasons["mag"]
+    finally:
+        service.close()
