@@ -48,6 +48,7 @@ class Estimate:
     converged: bool = True
     accel_ignored: bool = False    # the newest accelerometer sample was not trusted (saturated, absurd)
     mag_ignored: bool = False      # the newest magnetometer sample was not used (disturbance, absurd)
-    rejected: int = 0              # samples dropped so far: non-finite, absurd, time not increasing
+    rejected: int = 0              # samples dropped so far: non-finite or absurd value or time
+    out_of_order: int = 0          # samples dropped so far: time not after that sensor's previous one
     dt_clamped: int = 0            # sample gaps longer than the filter's max_dt_s so far
     saturated: int = 0             # gyro and accelerometer samples at their full scale so far

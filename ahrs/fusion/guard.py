@@ -2,9 +2,9 @@
 
 - Non-finite or absurd values (beyond any MinIMU-9 chip: |ω| > 100 rad/s on an axis, |f| > 50 g,
   a zero or > 1e4 magnetometer norm in any unit) are dropped and counted (`rejected`).
-- A time that is not finite, or not later than that sensor's previous accepted sample (zero or
-  negative dt, a sample out of order), drops that sensor's sample and counts it, so no update
-  ever runs with a degenerate dt. After RESYNC_SAMPLES such samples in a row the new timeline is
+- A time that is not finite drops the samples (`rejected`); one not later than that sensor's
+  previous accepted sample (zero or negative dt, a sample out of order) drops that sensor's sample
+  and counts it in `out_of_order`, so no update ever runs with a degenerate dt. After RESYNC_SAMPLES such samples in a row the new timeline is
   taken (one bogus future time cannot freeze a sensor for ever); that sample is marked in
   `resynced` and the filter restarts that sensor's dt from it.
 - A sample at the configured full scale (`set_ranges`) is saturated: the true value is somewhere
@@ -49,6 +49,7 @@ class SampleGuard:
         self._behind = {"gyro": 0, "accel": 0, "mag": 0}
         self.resynced: set[str] = set()                # sensors whose timeline restarted this call
         self.rejected = 0
+        self.out_of_order = 0
         self.gyro_saturated = 0
         self.accel_saturated = 0
         self.accel_ignored = False
@@ -72,7 +73,7 @@ class SampleGuard:
             self._behind[name] = 0
             self.resynced.add(name)
             return True
-        self.rejected += 1
+        self.out_of_order += 1
         return False
 
     def check(self, t_s: float, gyro: Vec3 | None, accel: Vec3 | None,

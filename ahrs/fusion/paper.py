@@ -227,5 +227,6 @@ class PaperFilter:
     def estimate(self) -> Estimate:
         return Estimate(t_s=self._t_s, q_ned_sensor=self.q_ned_sensor(), rate_rad_s=self._rate,
                         converged=self._tilt_started, accel_ignored=self._guard.accel_ignored,
-                        rejected=self._guard.rejected, dt_clamped=self._dt_clamped,
+                        rejected=self._guard.rejected, out_of_order=self._guard.out_of_order,
+                        dt_clamped=self._dt_clamped,
                         saturated=self._guard.accel_saturated + self._guard.gyro_saturated)

@@ -27,9 +27,9 @@ motion the inclination correction rate is compared with the low-passed R·b̂ an
 Butterworth as the accelerometer), which keeps the horizontal bias observable while the board
 turns (`tau_bias_s`). The bias is clipped to `bias_max_rad_s`.
 
-Every sample first passes `guard.SampleGuard`: non-finite, absurd or out-of-order samples are
-dropped and counted (`Estimate.rejected`), so no update runs with dt <= 0; an accelerometer sample
-at its full scale (`set_ranges`) is not trusted (`Estimate.accel_ignored`).
+Every sample first passes `guard.SampleGuard`: non-finite or absurd samples are dropped and
+counted (`Estimate.rejected`), out-of-order ones too (`Estimate.out_of_order`), so no update runs
+with dt <= 0; a sample at its full scale (`set_ranges`) is recognised (`Estimate.saturated`).
 
 Start: the first accelerometer sample sets the inclination and the first magnetometer sample the
 heading; both are then averaged (growing window) until their time constants are reached, so the
@@ -592,8 +592,10 @@ class QuaternionFilter:
     def estimate(self) -> Estimate:
         return Estimate(t_s=self._t_s, q_ned_sensor=self.q_ned_sensor(), rate_rad_s=self._rate,
                         converged=self._started and self._acc_init_s >= self.settings.tau_accel_s,
-                        accel_ignored=self._guard.accel_ignored, mag_ignored=self._mag_ignored,
-                        rejected=self._guard.rejected, dt_clamped=self._dt_clamped,
+                        accel_ignored=self._guard.accel_ignored,
+                        mag_ignored=self._mag_ignored and self._mag_ref_norm > 0.0,   # against a reference
+                        rejected=self._guard.rejected, out_of_order=self._guard.out_of_order,
+                        dt_clamped=self._dt_clamped,
                         saturated=self._guard.accel_saturated + self._guard.gyro_saturated)
 
     @property

@@ -77,7 +77,7 @@ def test_zero_and_negative_dt_never_reach_the_update(name):
     f.update(2.99, (3.0, 0.0, 0.0), (G, 0.0, 0.0), (0.0, 0.5, 0.0))
     f.update(1.00, (3.0, 0.0, 0.0), (G, 0.0, 0.0), (0.0, 0.5, 0.0))
     est = f.estimate()
-    assert est.rejected == 6
+    assert est.out_of_order == 6 and est.rejected == 0
     assert est.q_ned_sensor == pytest.approx(q, abs=1e-12)
 
 
