@@ -19,6 +19,7 @@ from __future__ import annotations
 
 from .accel import (G_M_S2, MAX_POSE_STD_G, AccelFit, AccelPose, accel_pose_from_counts, fit_accel_six_pose)
 from .faces import FACE_POSES, AccelCalPose
+from .session_base import Session
 from .status import FitStatus, SessionState
 from .window import StillWindow, vector_of
 
@@ -26,7 +27,7 @@ SAMPLE_TIMEOUT_S = 2.0
 STILL_TIMEOUT_S = 10.0
 
 
-class AccelCalSession:
+class AccelCalSession(Session):
     """Collects one still pose per board face (LEVEL, LEFT, RIGHT, NOSEDOWN, NOSEUP, BACK), then fits."""
 
     def __init__(self, m_s2_per_count: float, window_samples: int = 200, max_rejections: int = 5,
@@ -38,13 +39,11 @@ class AccelCalSession:
         self._window = StillWindow(window_samples, MAX_POSE_STD_G * self.counts_per_g)
         self.max_rejections = max_rejections
         self.still_timeout_s, self.sample_timeout_s = still_timeout_s, sample_timeout_s
-        self.state = SessionState.IDLE
+        super().__init__()
         self.poses: dict[AccelCalPose, AccelPose] = {}
         self.result: AccelFit | None = None
-        self.failure = FitStatus.OK
         self.last_rejection = FitStatus.OK
         self.rejections = 0
-        self.message = ""
         self._t_confirm_s = self._t_last_s = 0.0
 
     # -- events -----------------------------------------------------------------------------
@@ -87,10 +86,6 @@ class AccelCalSession:
         elif now_s - self._t_confirm_s > self.still_timeout_s:
             self._reject(FitStatus.MOVING, "the board did not stay still: place it and hold it still")
 
-    def cancel(self) -> None:
-        if not self.state.done:
-            self.state, self.failure, self.message = SessionState.CANCELLED, FitStatus.CANCELLED, "cancelled"
-
     # -- what to show -------------------------------------------------------------------------
     @property
     def requested_pose(self) -> AccelCalPose | None:
@@ -101,10 +96,7 @@ class AccelCalSession:
     def pending_poses(self) -> list[AccelCalPose]:
         return [p for p in AccelCalPose if p not in self.poses]
 
-    @property
-    def progress_pct(self) -> float:
-        if self.state is SessionState.SUCCESS:
-            return 100.0
+    def _progress_pct(self) -> float:
         fill = self._window.fill if self.state is SessionState.COLLECTING else 0.0
         return min(99.0, 100.0 * (len(self.poses) + fill) / len(AccelCalPose))
 

@@ -29,6 +29,7 @@ from .mag_ellipsoid import (MAX_OFFSET_GAUSS, MIN_COVERAGE, TOLERANCE_MGAUSS, Ma
                             sphere_centre)
 from .mag_planar import PlanarMagFit, fit_mag_planar, heading_coverage
 from .models import MagModel
+from .session_base import Session
 from .status import FitStatus, MagCalStatus, SessionState, require_ok
 from .window import vector_of
 
@@ -195,17 +196,15 @@ class MagCalSession:
             self.status = fit.status
 
 
-class PlanarMagCalSession:
+class PlanarMagCalSession(Session):
     """The paper's flat-rotation compass calibration (SPEC §2.2 eq. 4–6) as a session."""
 
     def __init__(self, max_samples: int = 20000, min_samples: int = 100, recheck_every: int = 25,
                  timeout_s: float = SAMPLE_TIMEOUT_S):
         self.max_samples, self.min_samples = max_samples, min_samples
         self.recheck_every, self.timeout_s = recheck_every, timeout_s
-        self.state = SessionState.IDLE
+        super().__init__()
         self.result: PlanarMagFit | None = None
-        self.failure = FitStatus.OK
-        self.message = ""
         self._samples: list[tuple[float, float, float]] = []
         self._coverage = 0.0
         self._last_s = 0.0
@@ -246,14 +245,7 @@ class PlanarMagCalSession:
             self.state, self.failure = SessionState.FAILED, FitStatus.TIMEOUT
             self.message = f"no magnetometer samples for {now_s - self._last_s:.1f} s"
 
-    def cancel(self) -> None:
-        if not self.state.done:
-            self.state, self.failure, self.message = SessionState.CANCELLED, FitStatus.CANCELLED, "cancelled"
-
-    @property
-    def progress_pct(self) -> float:
-        if self.state is SessionState.SUCCESS:
-            return 100.0
+    def _progress_pct(self) -> float:
         return min(99.0, 100.0 * self._coverage) if self.state is SessionState.COLLECTING else 0.0
 
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from .gyro import MAX_REST_PEAK_RAD_S, MAX_REST_STD_RAD_S, GyroFit, fit_gyro_zero_rate
 from .level import MAX_STD_M_S2, LevelFit, fit_level_trim
+from .session_base import Session
 from .status import FitStatus, SessionState
 from .window import StillWindow, vector_of
 
@@ -21,18 +22,15 @@ SAMPLE_TIMEOUT_S = 2.0      # no sample for this long while collecting: FAILED(T
 STILL_TIMEOUT_S = 15.0      # no still window within this long: FAILED(MOVING)
 
 
-class _StillSession:
+class _StillSession(Session):
     """Shared machinery: collect one still window, then fit it."""
 
     _field = ""
 
     def __init__(self, window: StillWindow, still_timeout_s: float, sample_timeout_s: float):
+        super().__init__()
         self._window = window
         self.still_timeout_s, self.sample_timeout_s = still_timeout_s, sample_timeout_s
-        self.state = SessionState.IDLE
-        self.result = None
-        self.failure = FitStatus.OK
-        self.message = ""
         self._started_s = self._last_s = 0.0
 
     def start(self, now_s: float) -> None:
@@ -42,14 +40,7 @@ class _StillSession:
         self.message = "hold still"
         self._started_s = self._last_s = now_s
 
-    def cancel(self) -> None:
-        if not self.state.done:
-            self.state, self.failure, self.message = SessionState.CANCELLED, FitStatus.CANCELLED, "cancelled"
-
-    @property
-    def progress_pct(self) -> float:
-        if self.state is SessionState.SUCCESS:
-            return 100.0
+    def _progress_pct(self) -> float:
         return 99.0 * self._window.fill if self.state is SessionState.COLLECTING else 0.0
 
     def update(self, now_s: float) -> None:
