@@ -19,7 +19,7 @@ import time
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from tests.mavlink import fuzzgen  # noqa: E402
+from tests.support import fuzzgen  # noqa: E402
 
 CHUNK = 20_000
 

@@ -27,7 +27,7 @@ os.environ.setdefault("MAVLINK20", "1")
 
 from pymavlink.dialects.v20 import ardupilotmega as M  # noqa: E402
 
-from tests.mavlink.loadgen import Watcher  # noqa: E402
+from tests.support.loadgen import Watcher  # noqa: E402
 
 TICK_S = os.sysconf("SC_CLK_TCK")
 
@@ -124,8 +124,8 @@ def simulated(args) -> int:
     import random
     import tempfile
 
-    from tests.mavlink import fuzzgen
-    from tests.mavlink.faultrig import Rig
+    from tests.support import fuzzgen
+    from tests.support.fakeunit import Rig
 
     rng = random.Random(args.seed)
     with tempfile.TemporaryDirectory() as d:

@@ -57,7 +57,7 @@ def test_help_lists_every_command(installed):
 
 @pytest.mark.slow
 def test_serve_streams_to_a_ground_station_and_stops_cleanly(installed):
-    from tests.mavlink.harness import collect, gcs_listening, gcs_port
+    from tests.support.unit import collect, gcs_listening, gcs_port
     bin_dir, root = installed
     gcs = gcs_listening()
     proc = subprocess.Popen([str(bin_dir / "minimu-ahrs"), "--no-config", "serve", "--mavlink",

@@ -21,7 +21,7 @@ from ahrs.sim.operator import ACCELCAL_POSES
 from mavlink.unit.calibration import CalSettings
 from mavlink.unit.compose import UnitOptions
 
-from .harness import collect, gcs_listening, gcs_port, mavutil, running_unit
+from tests.support.unit import collect, gcs_listening, gcs_port, mavutil, running_unit
 
 M = mavutil.mavlink
 # Short windows so the suite stays fast; the gyro keeps its 200 samples (0.01 °/s, SPEC §2.3).

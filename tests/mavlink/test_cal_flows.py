@@ -16,7 +16,7 @@ from mavlink.unit.calibration import CalSettings
 from mavlink.unit.compose import UnitOptions
 from params.registry import Registry
 
-from .harness import collect, gcs_listening, gcs_port, running_unit
+from tests.support.unit import collect, gcs_listening, gcs_port, running_unit
 from .test_cal_e2e import FAST, SEED, TILTED, Bench, M, sensor_q
 
 CAL = M.MAV_CMD_PREFLIGHT_CALIBRATION

@@ -7,7 +7,7 @@ from __future__ import annotations
 from pymavlink.dialects.v20 import ardupilotmega as M
 import pytest
 
-from tests.mavlink.faultrig import Rig, of_type, texts
+from tests.support.fakeunit import Rig, of_type, texts
 
 BIT = {"gyro": M.MAV_SYS_STATUS_SENSOR_3D_GYRO, "accel": M.MAV_SYS_STATUS_SENSOR_3D_ACCEL,
        "mag": M.MAV_SYS_STATUS_SENSOR_3D_MAG}

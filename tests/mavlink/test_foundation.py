@@ -11,7 +11,7 @@ from ahrs.sim.errors import ErrorModel
 from ahrs.sim.motion import Still
 from mavlink.cli import main
 
-from .harness import collect, gcs_listening, gcs_port, gcs_to, running_unit
+from tests.support.unit import collect, gcs_listening, gcs_port, gcs_to, running_unit
 
 # Board tilted 10° roll, -5° pitch, heading 40° (FRD body), expressed as the sensor's orientation.
 Q_BODY = quat.from_euler_zyx(math.radians(10), math.radians(-5), math.radians(40))

@@ -12,9 +12,9 @@ import pytest
 
 from mavlink.protocol.codec import Decoder
 from params.store import ParamStore
-from tests.mavlink import fuzzgen
-from tests.mavlink.harness import running_unit
-from tests.mavlink.signer import unsigned_frame
+from tests.support import fuzzgen
+from tests.support.unit import running_unit
+from tests.support.signer import unsigned_frame
 
 
 def _check(result: dict, target: fuzzgen.Target) -> None:

@@ -9,9 +9,9 @@ import time
 
 from pymavlink.dialects.v20 import ardupilotmega as M
 
-from tests.mavlink.harness import running_unit
-from tests.mavlink.loadgen import Watcher
-from tests.mavlink.signer import unsigned_frame
+from tests.support.unit import running_unit
+from tests.support.loadgen import Watcher
+from tests.support.signer import unsigned_frame
 
 
 def _pty(path):

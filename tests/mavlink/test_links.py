@@ -14,7 +14,7 @@ import pytest
 from ahrs.sim.motion import Still
 from mavlink.protocol.codec import M
 
-from .harness import collect, gcs_listening, gcs_port, gcs_to, rate_hz, running_unit, send_command, wait_ack
+from tests.support.unit import collect, gcs_listening, gcs_port, gcs_to, rate_hz, running_unit, send_command, wait_ack
 
 
 class PtyPeer:

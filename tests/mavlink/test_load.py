@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import threading
 
-from tests.mavlink.harness import running_unit
-from tests.mavlink.loadgen import Watcher, flood_process
+from tests.support.unit import running_unit
+from tests.support.loadgen import Watcher, flood_process
 
 SETTING_HZ = 25.0          # SR_ATTITUDE default
 

@@ -12,7 +12,7 @@ from mavlink.cli import main
 from mavlink.protocol.codec import M
 from mavlink.tools.monitor_view import MonitorState, render
 
-from .harness import running_unit
+from tests.support.unit import running_unit
 
 Q_BODY = quat.from_euler_zyx(math.radians(10), math.radians(-5), math.radians(40))
 Q_SENSOR = quat.mul(Q_BODY, quat.conj(frames.mounting(0)))

@@ -8,7 +8,7 @@ from mavlink.unit.compose import UnitOptions
 from params.parm import parse_parm
 from params.table import TABLE
 
-from .harness import running_unit
+from tests.support.unit import running_unit
 
 
 def stored(d):

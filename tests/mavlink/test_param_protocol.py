@@ -12,7 +12,7 @@ import pytest
 from mavlink.unit.compose import UnitOptions
 from params.table import TABLE, f32
 
-from .harness import NAN, gcs_to, mavutil, running_unit, send_command, wait_ack
+from tests.support.unit import NAN, gcs_to, mavutil, running_unit, send_command, wait_ack
 
 M = mavutil.mavlink
 COUNT = len(TABLE)

@@ -19,7 +19,7 @@ from params.errors import ParamError
 from params.registry import Registry
 from params.table import f32
 
-from .harness import gcs_listening, gcs_port
+from tests.support.unit import gcs_listening, gcs_port
 
 
 def test_defaults_give_identity_models_and_the_filters_own_defaults():

@@ -13,7 +13,7 @@ from ahrs.sim.motion import Still
 from mavlink.protocol.codec import M
 from params.registry import Registry
 
-from .harness import NAN, collect, gcs_listening, gcs_port, rate_hz, running_unit, send_command, wait_ack
+from tests.support.unit import NAN, collect, gcs_listening, gcs_port, rate_hz, running_unit, send_command, wait_ack
 
 Q_BODY = quat.from_euler_zyx(math.radians(10), math.radians(-5), math.radians(40))
 Q_SENSOR = quat.mul(Q_BODY, quat.conj(frames.mounting(0)))

@@ -19,8 +19,8 @@ from mavlink.protocol.codec import M
 from mavlink.protocol.links import open_link, parse_link
 from mavlink.unit.compose import UnitOptions, build_unit
 from params.registry import Registry
-from tests.mavlink import signer
-from tests.mavlink.rawpeer import RawPeer
+from tests.support import signer
+from tests.support.rawpeer import RawPeer
 
 KEY = bytes(range(1, 33))
 OTHER = bytes(range(101, 133))
@@ -289,7 +289,7 @@ def test_replay_after_a_restart_is_refused(tmp_path):
 
 
 def test_pymavlink_ground_station_with_the_key_interoperates(tmp_path):
-    from tests.mavlink.harness import gcs_to
+    from tests.support.unit import gcs_to
     with signed_unit(tmp_path) as service:
         gcs = gcs_to(service.links[0].link.port)
         gcs.setup_signing(KEY, sign_outgoing=True, allow_unsigned_callback=lambda *_: False)

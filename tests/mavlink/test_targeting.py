@@ -7,8 +7,8 @@ import os
 import pytest
 
 from pymavlink.dialects.v20 import ardupilotmega as M
-from tests.mavlink import fuzzgen
-from tests.mavlink.signer import unsigned_frame
+from tests.support import fuzzgen
+from tests.support.signer import unsigned_frame
 
 
 def _acks(target, mark):

@@ -1,0 +1,48 @@
+"""What a test needs from its surroundings, found the same way everywhere, never from PATH or the
+current directory. Where a thing is genuinely absent (a user's clone without the shared data) the
+test skips with the reason; in CI (env CI=true) nothing CI provides may be absent: it fails."""
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]          # tests/support/needs.py -> the repository root
+
+
+def in_ci() -> bool:
+    return os.environ.get("CI", "").strip().lower() in ("1", "true", "yes")
+
+
+def absent(reason: str) -> None:
+    """Skip (a user's machine) or fail (CI) because `reason`."""
+    if in_ci():
+        pytest.fail(f"CI must provide this: {reason}", pytrace=False)
+    pytest.skip(reason)
+
+
+def mavproxy_exe() -> str:
+    """mavproxy.py from the running interpreter's environment (the venv the `test` extra went to)."""
+    exe = Path(sys.executable).parent / "mavproxy.py"
+    if not exe.is_file():
+        absent(f"MAVProxy is not installed beside {sys.executable} (pip install -e '.[test]')")
+    return str(exe)
+
+
+def broad_dir() -> Path:
+    """The BROAD data set: <repo>/../shared/data/broad (CI puts a copy of shared/ beside its clone)."""
+    d = REPO.parent / "shared" / "data" / "broad"
+    if not d.is_dir():
+        absent(f"the BROAD data set is not at {d}")
+    return d
+
+
+def program(name: str) -> str:
+    """A system program CI installs (e.g. systemd-analyze)."""
+    import shutil
+    path = shutil.which(name)
+    if path is None:
+        absent(f"{name} is not installed")
+    return path
