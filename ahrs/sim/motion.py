@@ -120,6 +120,33 @@ def _unit(v: Vec3) -> Vec3:
     return (v[0] / n, v[1] / n, v[2] / n)
 
 
+class Spin:
+    """Turn at a constant `rate_dps` about `axis` from `start` for `duration_s` (inf = for ever).
+
+    The rate steps from zero to `rate_dps` at t = 0 (a turntable switched on); `frame` says
+    whether `axis` is fixed in the sensor frame or in NED (a vertical axis: a heading change).
+    """
+
+    def __init__(self, axis: Vec3, rate_dps: float, duration_s: float = math.inf, frame: str = "ned",
+                 start: Quat = Still.q_ned_sensor):
+        if frame not in ("sensor", "ned"):
+            raise ValueError(f"frame must be 'sensor' or 'ned', not {frame!r}")
+        if not duration_s > 0:
+            raise ValueError("a spin needs a positive duration")
+        self.axis, self.frame = _unit(axis), frame
+        self.rate_rad_s = math.radians(rate_dps)
+        self.duration_s = float(duration_s)
+        self.start = quat.normalize(start)
+
+    def at(self, t_s: float) -> MotionState:
+        t = min(max(t_s, 0.0), self.duration_s)
+        dq = quat.from_axis_angle(self.axis, self.rate_rad_s * t)
+        q = quat.normalize(quat.mul(self.start, dq) if self.frame == "sensor" else quat.mul(dq, self.start))
+        axis = self.axis if self.frame == "sensor" else quat.rotate(quat.conj(q), self.axis)
+        w = self.rate_rad_s if t_s < self.duration_s else 0.0
+        return MotionState(q, (axis[0] * w, axis[1] * w, axis[2] * w))
+
+
 class Tumble:
     """Free, smooth tumbling through every orientation (for magnetometer calibration).
 

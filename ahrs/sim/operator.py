@@ -4,8 +4,8 @@
 world's motion and is then extended, from the clock's present, by what the operator is asked to
 do: `place(pose)` (turn smoothly into a pose and hold it), `turn_level(deg)` (a turn about the
 vertical on a level surface), `tumble(duration)` (free tumbling for magnetometer calibration),
-`hold()`. Each returns the clock time at which the action is complete, so a test can advance a
-FakeClock to it. The past is never rewritten: samples already due keep their truth.
+`hold()`, or any motion that starts from `current()` (`follow(motion)`). Each returns the clock
+time at which the action is complete, so a test can advance a FakeClock to it. The past is never rewritten: samples already due keep their truth.
 
 Poses are named by the sensor axis that points up (`x_up`, `x_down`, `y_up`, `y_down`, `z_up`,
 `z_down`), with a heading about the vertical. `ACCELCAL_POSES` maps MAVLink's
@@ -131,3 +131,8 @@ class Operator:
         """Stop where the board is now."""
         self._start(Still(self.current()))
         return self.clock.now_s()
+
+    def follow(self, motion: Motion) -> float:
+        """Move as `motion` says from now (it should start at `current()`); returns when it ends
+        (the clock's present plus its duration, inf for an endless one)."""
+        return self._start(motion)

@@ -1,0 +1,334 @@
+"""A simulated unit for tests: the real service on the simulated board, on a port it holds.
+
+    with start_unit(board="v5", seed=3, errors="typical") as unit:      # a thread in this process
+        conn = mavutil.mavlink_connection(unit.connection_string)        # "udpout:127.0.0.1:NNNNN"
+        ...
+        unit.hold(roll_deg=30)                                           # the truth moves
+        unit.truth(msg.time_boot_ms).error_deg(msg)                      # compare with what arrived
+    # stopped: no thread, socket or process left behind
+
+`start_unit(mode="process")` runs the same unit in a child Python process (process.py) and
+drives it through a line protocol on its stdin/stdout; every method below is the same in both.
+
+The unit binds 127.0.0.1 port 0 itself (the kernel picks a free port and the socket holds it
+from then on, no bind-and-close guessing), as `udpin` (link="udp": it answers whoever spoke to
+it, so a client sends first, as ground stations do with their HEARTBEAT) or `tcpin` (link="tcp":
+it streams to every connection at once). `connection_string` is how pymavlink and MAVProxy spell
+the other end. The in-process unit runs the service loop on one thread with the real clock;
+every control call is handed to that thread and runs between two ticks (the simulator has one
+writer), so it returns within one loop pass.
+"""
+from __future__ import annotations
+
+from concurrent.futures import Future
+from dataclasses import dataclass, field, replace
+import math
+
+import queue
+import threading
+import time
+
+from mavlink.testing import bounds
+from mavlink.testing.controls import OPS, Controls, step_json
+from mavlink.testing.truth import Truth
+
+MODES = ("thread", "process")
+LINKS = ("udp", "tcp")
+ERRORS = ("none", "noise", "typical")
+PROFILES = ("standalone", "peripheral", "px4")
+BOARDS = ("v0", "v1", "v2", "v3", "v5", "v6")
+
+
+# Gyro noise per sample for the "noise" and "typical" models. ErrorModel's 0.03 deg/s is less than
+# half a count at the 2000 dps the unit configures (70 mdps/LSB, reference/minimu9.md §3), so the
+# gyro would read a constant and a stuck gyro axis could never be told from a still one. 0.15 deg/s
+# is about two counts: the L3G-family noise density of about 0.03 dps/sqrt(Hz) (an ST datasheet
+# figure, marked UNVERIFIED in reference/minimu9.md §3.3) over the 100 Hz ODR's ~25 Hz bandwidth.
+GYRO_NOISE_DPS = 0.15
+
+
+def error_model(name: str, seed: int = 0):
+    """The simulator's ErrorModel for `errors` "none", "noise" or "typical" (drawn from `seed`)."""
+    from ahrs.sim.errors import ErrorModel
+    if name == "none":
+        return ErrorModel.ideal()
+    base = ErrorModel.noise_only() if name == "noise" else ErrorModel.typical(seed)
+    return replace(base, gyro=replace(base.gyro, noise_rad_s=math.radians(GYRO_NOISE_DPS)))
+
+
+class UnitError(RuntimeError):
+    """The simulated unit failed: it did not start, stopped answering or died."""
+
+
+@dataclass(frozen=True)
+class UnitConfig:
+    """What the simulated unit is. Every field has a JSON value (the subprocess gets it as JSON).
+
+    board: MinIMU-9 version v0..v6. profile: MAV_PROFILE (standalone compid 1, peripheral compid
+    200, px4). seed: the simulator's noise and, with errors="typical", its error draw.
+    errors: "none" (ideal sensors), "noise" (sensor noise, no systematic error: a calibrated board;
+    the default) or "typical" (an uncalibrated board: biases, scale, misalignment, hard and soft
+    iron drawn from `seed`, ahrs/sim/errors.py). link: "udp" or "tcp". state_dir: where the
+    parameters are kept (None: in memory). params: parameter values set before the unit starts
+    (e.g. {"SR_ATTITUDE": 50}; identity parameters need this, they are read once at start).
+    """
+    board: str = "v1"
+    profile: str = "standalone"
+    seed: int = 0
+    errors: str = "noise"
+    link: str = "udp"
+    state_dir: str | None = None
+    params: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        for name, value, allowed in (("board", self.board, BOARDS), ("profile", self.profile, PROFILES),
+                                     ("errors", self.errors, ERRORS), ("link", self.link, LINKS)):
+            if value not in allowed:
+                raise ValueError(f"{name} must be one of {', '.join(allowed)}, not {value!r}")
+
+    def to_json(self) -> dict:
+        return {"board": self.board, "profile": self.profile, "seed": self.seed, "errors": self.errors,
+                "link": self.link, "state_dir": self.state_dir, "params": dict(self.params)}
+
+
+class SimulatedUnit:
+    """The public face of a simulated unit, whichever way it runs (see the module docstring).
+
+    Subclasses provide `_call(op, **args)` (run one operation of controls.Controls and return its
+    JSON value), `start()`, `started` and `stop()`. Times are the unit's time_boot_ms, the stamp
+    its messages carry.
+    """
+
+    config: UnitConfig
+    port: int = 0
+    sysid: int = 1
+    compid: int = 1
+
+    def _call(self, op: str, **args):
+        raise NotImplementedError
+
+    # -- life ----------------------------------------------------------------------------------
+    def start(self) -> "SimulatedUnit":
+        raise NotImplementedError
+
+    def stop(self) -> None:
+        raise NotImplementedError
+
+    @property
+    def started(self) -> bool:
+        raise NotImplementedError
+
+    def __enter__(self) -> "SimulatedUnit":
+        return self if self.started else self.start()
+
+    def __exit__(self, *exc) -> None:
+        self.stop()
+
+    @property
+    def connection_string(self) -> str:
+        """The unit as pymavlink/MAVProxy spell the other end: "udpout:127.0.0.1:PORT" (send a
+        HEARTBEAT first: a udpin unit answers whoever spoke) or "tcp:127.0.0.1:PORT"."""
+        return f"{'udpout' if self.config.link == 'udp' else 'tcp'}:127.0.0.1:{self.port}"
+
+    # -- the truth -----------------------------------------------------------------------------
+    def truth(self, time_boot_ms: int | None = None) -> Truth:
+        """The true attitude at `time_boot_ms` (e.g. an ATTITUDE's own stamp; None: now), in
+        the frames ATTITUDE uses (truth.py)."""
+        return Truth.from_json(self._call("truth", time_boot_ms=time_boot_ms))
+
+    def time_boot_ms(self) -> int:
+        """The unit's time_boot_ms now (the stamp its next message will carry)."""
+        return int(self._call("time_boot_ms"))
+
+    def gyro_bias_rad_s(self) -> tuple[float, float, float]:
+        """The gyro's true zero-rate offset now (sensor frame, rad/s): what a gyro calibration
+        should store as INS_GYROFFS_X/Y/Z."""
+        return tuple(self._call("gyro_bias_rad_s"))
+
+    # -- motion: each returns `done_ms`, the time_boot_ms at which the board is there (None: never) --
+    def hold(self, roll_deg: float = 0.0, pitch_deg: float = 0.0, yaw_deg: float | None = None,
+             turn_s: float = 1.0) -> int | None:
+        """Turn smoothly in `turn_s` to this attitude (as ATTITUDE reports it: FRD body in NED,
+        through the unit's AHRS_ORIENT, trim and MAG_DECL) and hold it. yaw_deg None: keep the
+        heading."""
+        return self._call("hold", roll_deg=roll_deg, pitch_deg=pitch_deg, yaw_deg=yaw_deg, turn_s=turn_s)
+
+    def place(self, face: str, heading_deg: float = 0.0, turn_s: float = 2.0) -> int | None:
+        """Put the board on a face and hold it: "level", "left", "right", "nosedown", "noseup",
+        "back" (the accelerometer calibration's poses) or "x_up" ... "z_down" (sensor axis up)."""
+        return self._call("place", face=face, heading_deg=heading_deg, turn_s=turn_s)
+
+    def turn(self, rate_dps: float, axis="heading", duration_s: float | None = None) -> int | None:
+        """Turn at `rate_dps` about "roll", "pitch", "yaw" (body axes), "heading" (the vertical)
+        or a body-frame vector, for `duration_s` (None: until the next motion)."""
+        return self._call("turn", rate_dps=rate_dps, axis=list(axis) if not isinstance(axis, str) else axis,
+                          duration_s=duration_s)
+
+    def follow(self, steps, loop: bool = False) -> int | None:
+        """A scripted motion from where the board is: ahrs.sim.motion.Rest / Turn steps (or their
+        JSON form, controls.py `follow`); `loop` repeats it (it must end where it starts)."""
+        return self._call("follow", steps=[step_json(s) for s in steps], loop=loop)
+
+    def tumble(self, duration_s: float = 60.0, seed: int = 0, peak_rate_dps: float = 90.0) -> int | None:
+        """Tumble smoothly through every orientation for `duration_s`, then stop."""
+        return self._call("tumble", duration_s=duration_s, seed=seed, peak_rate_dps=peak_rate_dps)
+
+    def stop_moving(self) -> int:
+        """Stop where the board is now."""
+        return self._call("stop_moving")
+
+    # -- faults (sensor: "gyro", "accel" or "mag"; axis: "x", "y", "z") -------------------------------
+    def stick_axis(self, sensor: str, axis) -> None:
+        """Freeze one axis of a chip's output (noticed once the axis showed noise: errors "noise"
+        or "typical", not "none")."""
+        self._call("stick_axis", sensor=sensor, axis=axis)
+
+    def saturate_axis(self, sensor: str, axis) -> None:
+        """Pin one axis of a chip's output at the end of its range."""
+        self._call("saturate_axis", sensor=sensor, axis=axis)
+
+    def nack(self, sensor: str, rate: float = 1.0, duration_s: float | None = None) -> None:
+        """The chip NACKs this fraction of its bus transactions, for `duration_s` (None: until
+        clear_faults)."""
+        self._call("nack", sensor=sensor, rate=rate, duration_s=duration_s)
+
+    def remove_chip(self, sensor: str) -> None:
+        """The chip vanishes from the bus (on v3, v5, v6 one chip does two jobs)."""
+        self._call("remove_chip", sensor=sensor)
+
+    def restore_chip(self, sensor: str) -> None:
+        """The chip is back, powered up from its reset values."""
+        self._call("restore_chip", sensor=sensor)
+
+    def magnet(self, field_ned_gauss=(0.3, 0.0, 0.0)) -> None:
+        """A magnet nearby, fixed to the earth: this field (NED, gauss) adds to the earth's."""
+        self._call("magnet", field_ned_gauss=list(field_ned_gauss))
+
+    def clear_faults(self) -> None:
+        """Every chip back to normal, the magnet gone."""
+        self._call("clear_faults")
+
+
+class ThreadUnit(SimulatedUnit):
+    """The unit in this process: the service loop on a thread named `minimu-ahrs-unit:PORT`."""
+
+    def __init__(self, config: UnitConfig | None = None, **options):
+        self.config = config or UnitConfig(**options)
+        self._thread: threading.Thread | None = None
+        self._stop = threading.Event()
+        self._calls: queue.SimpleQueue = queue.SimpleQueue()
+        self._failure: BaseException | None = None
+        self.service = self.sim = self.controls = None
+
+    def _build(self) -> None:
+        from ahrs.clock import MonotonicClock
+        from ahrs.drivers.minimu9 import open_board
+        from ahrs.sim.board import SimBoard
+        from ahrs.sim.motion import Still
+        from mavlink.protocol.identity import Profile
+        from mavlink.protocol.links import open_link, parse_link
+        from mavlink.unit.compose import UnitOptions, build_unit
+        from params.registry import Registry
+
+        c = self.config
+        clock = MonotonicClock()
+        errors = error_model(c.errors, c.seed)
+        registry = Registry()
+        registry.set("MAV_PROFILE", Profile[c.profile.upper()].value)
+        for name, value in c.params.items():
+            registry.set(name, value)
+        # Level, still, heading north (Still's default): a known start, not the demo loop.
+        self.sim = SimBoard(clock, motion=Still(), errors=errors, seed=c.seed, version=c.board)
+        link = open_link(parse_link("udpin:127.0.0.1:0" if c.link == "udp" else "tcpin:127.0.0.1:0"), clock)
+        try:
+            board = open_board(self.sim.bus, clock)      # detected by WHO_AM_I, as on hardware
+            self.service = build_unit(board, clock, [link], registry, UnitOptions(state_dir=c.state_dir))
+        except BaseException:
+            link.close()
+            raise
+        self.controls = Controls(self.service, self.sim)
+        self.service.add_periodic(self._pump)
+        self.port = link.port
+        self.sysid, self.compid = self.service.identity.sysid, self.service.identity.compid
+
+    @property
+    def started(self) -> bool:
+        return self._thread is not None
+
+    def start(self) -> "ThreadUnit":
+        if self._thread is not None:
+            raise UnitError("this unit was started already")
+        self._build()
+        self._thread = threading.Thread(target=self._run, name=f"minimu-ahrs-unit:{self.port}", daemon=True)
+        self._thread.start()
+        return self
+
+    def _run(self) -> None:
+        try:
+            self.service.run(self._stop)
+        except BaseException as err:  # noqa: BLE001 - reported to the caller of the next control
+            self._failure = err
+
+    def _pump(self, now_s: float) -> float | None:
+        """On the unit's thread, once per tick: the control calls waiting, then timed actions."""
+        while True:
+            try:
+                fn, future = self._calls.get_nowait()
+            except queue.Empty:
+                break
+            if future.set_running_or_notify_cancel():
+                try:
+                    future.set_result(fn())
+                except Exception as err:  # noqa: BLE001 - goes back to the caller
+                    future.set_exception(err)
+        return self.controls.run_due(now_s)
+
+    def _call(self, op: str, **args):
+        if op not in OPS:
+            raise ValueError(f"unknown operation {op!r}")
+        fn = getattr(self.controls, op)
+        thread = self._thread
+        if thread is None or not thread.is_alive():
+            if self._failure is not None:
+                raise UnitError(f"the unit's loop failed: {self._failure!r}") from self._failure
+            if thread is not None:
+                raise UnitError("the unit is stopped")
+            return fn(**args)                    # not started: nothing else touches the simulator
+        future: Future = Future()
+        self._calls.put((lambda: fn(**args), future))
+        deadline = time.monotonic() + bounds.CALL_S
+        while True:
+            try:
+                return future.result(timeout=0.05)
+            except TimeoutError:
+                pass
+            if not thread.is_alive() or time.monotonic() > deadline:
+                future.cancel()
+                why = f"failed: {self._failure!r}" if self._failure else \
+                    "stopped" if not thread.is_alive() else f"did not run {op} within {bounds.CALL_S} s"
+                raise UnitError(f"the unit {why}")
+
+    def stop(self) -> None:
+        """Stop the loop, join its thread and close the link (idempotent)."""
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=bounds.STOP_S)
+            if self._thread.is_alive():
+                raise UnitError(f"the unit's thread did not stop within {bounds.STOP_S} s")
+        if self.service is not None:
+            self.service.close()
+
+
+def start_unit(mode: str = "thread", **options) -> SimulatedUnit:
+    """Start a simulated unit (options: UnitConfig's fields) and return it, running; use it as a
+    context manager or call `stop()`. mode "thread" runs it in this process, "process" in a child
+    Python process (nothing shared but the socket and a control pipe)."""
+    if mode not in MODES:
+        raise ValueError(f"mode must be one of {', '.join(MODES)}, not {mode!r}")
+    config = UnitConfig(**options)
+    if mode == "process":
+        from mavlink.testing.process import ProcessUnit
+        return ProcessUnit(config).start()
+    return ThreadUnit(config).start()
+
+
