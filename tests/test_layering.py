@@ -14,11 +14,15 @@ ROOT = Path(__file__).resolve().parent.parent
 
 # package -> prefixes it must never import
 FORBIDDEN = {
-    "ahrs": ("mavlink", "params"),
-    "params": ("ahrs", "mavlink"),
-    "mavlink.protocol": ("mavlink.unit", "mavlink.tools", "mavlink.cli"),
-    "mavlink.unit": ("mavlink.tools", "mavlink.cli"),
-    "mavlink.tools": ("mavlink.unit", "mavlink.cli"),
+    "ahrs": ("mavlink", "params", "tests"),
+    "params": ("ahrs", "mavlink", "tests"),
+    "mavlink.protocol": ("mavlink.unit", "mavlink.tools", "mavlink.cli", "mavlink.testing", "tests"),
+    "mavlink.unit": ("mavlink.tools", "mavlink.cli", "mavlink.testing", "tests"),
+    "mavlink.tools": ("mavlink.unit", "mavlink.cli", "mavlink.testing", "tests"),
+    "mavlink.cli": ("mavlink.testing", "tests"),
+    # mavlink.testing, the simulated unit for users' own tests, may import anything in the product
+    # (like mavlink.cli) and nothing imports it; it is product code, so never this repo's tests.
+    "mavlink.testing": ("tests",),
 }
 # mavlink.protocol knows no running unit: of `ahrs` it may use the value types and quaternions only.
 PROTOCOL_AHRS_ALLOWED = ("ahrs.types", "ahrs.quat")
@@ -84,6 +88,10 @@ def test_imports_point_one_way(path):
     ("params.store", "import ahrs.quat\n", "params.store imports ahrs.quat"),
     ("ahrs.fusion.paper", "from mavlink.protocol.codec import M\n",
      "ahrs.fusion.paper imports mavlink.protocol.codec"),
+    ("mavlink.unit.service", "from mavlink.testing import start_unit\n",
+     "mavlink.unit.service imports mavlink.testing"),
+    ("mavlink.cli.serve", "def f():\n    from ..testing import unit\n", "mavlink.cli.serve imports mavlink.testing.unit"),
+    ("mavlink.testing.unit", "from tests.mavlink import harness\n", "mavlink.testing.unit imports tests.mavlink"),
 ])
 def test_the_checker_sees_a_reversed_import(module, source, expected):
     """The rule is live: an import against the layering, lazy or relative, is reported."""
@@ -96,8 +104,10 @@ def test_the_checker_passes_allowed_imports():
 
 
 def test_every_mavlink_subpackage_says_what_it_may_import():
-    for package in ("protocol", "unit", "tools", "cli"):
+    for package in ("protocol", "unit", "tools", "cli", "testing"):
         doc = ast.get_docstring(ast.parse((ROOT / "mavlink" / package / "__init__.py").read_text()))
         assert doc, package
-        if package != "cli":
+        if package not in ("cli", "testing"):
             assert "May import" in doc, package
+    testing = ast.get_docstring(ast.parse((ROOT / "mavlink" / "testing" / "__init__.py").read_text()))
+    assert "may import anything" in testing and "nothing else in the product imports it" in testing

@@ -18,6 +18,8 @@ FAULT_S           a fault (stick_axis, saturate_axis, nack with rate 1, remove_c
                   onboard_control_sensors_health and is named in a STATUSTEXT within this; so is
                   the recovery after clear_faults() or restore_chip(). Stuck axes are noticed
                   only on a noisy axis (errors "noise" or "typical").
+GYRO_CAL_S        a gyro calibration (MAV_CMD_PREFLIGHT_CALIBRATION p1 = 1) of a still board ends
+                  with its final COMMAND_ACK within this.
 CALL_S            a control call (hold, truth, nack, ...) returns within this.
 STOP_S            stop() returns within this, with its thread, socket and process gone.
 """
@@ -27,5 +29,6 @@ CONVERGE_S = 10.0
 CONVERGE_DEG = 2.0
 CONVERGE_TYPICAL_DEG = 5.0
 FAULT_S = 10.0
+GYRO_CAL_S = 30.0
 CALL_S = 10.0
 STOP_S = 10.0

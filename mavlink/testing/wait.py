@@ -7,7 +7,10 @@ from typing import Callable
 
 def wait_message(conn, msg_type: str, condition: Callable | None = None, timeout_s: float = 10.0):
     """The next `msg_type` message on pymavlink connection `conn` for which `condition(msg)` is
-    true (None: any); AssertionError naming the last one seen if none comes within `timeout_s`."""
+    true (None: any); AssertionError naming the last one seen if none comes within `timeout_s`.
+
+    Like pymavlink's recv_match it drops the messages of other types that arrive meanwhile: wait
+    first for what is said once (a STATUSTEXT), then for what repeats (SYS_STATUS)."""
     deadline = time.monotonic() + timeout_s
     last = None
     while (left := deadline - time.monotonic()) > 0:
