@@ -108,13 +108,15 @@ class Controls:
             vec, frame = quat.rotate(self._mount(), vec), "sensor"
         motion = Spin(vec, rate_dps, math.inf if duration_s is None else duration_s, frame,
                       start=self.operator.current())
-        return self._done_ms(self.operator.follow(motion))
+        until_s = self.operator.follow(motion)
+        return None if duration_s is None else self._done_ms(until_s)
 
     def follow(self, steps: list, loop: bool = False) -> int | None:
         """A scripted motion from where the board is: steps are {"rest": s} or {"turn": [x, y, z],
         "deg": a, "s": t, "frame": "sensor"|"ned"} (sensor-frame or NED axis, ahrs/sim/motion.py)."""
         script = Script([_step(s) for s in steps], start=self.operator.current(), loop=loop)
-        return self._done_ms(self.operator.follow(script))
+        until_s = self.operator.follow(script)
+        return None if loop else self._done_ms(until_s)
 
     def tumble(self, duration_s: float = 60.0, seed: int = 0, peak_rate_dps: float = 90.0) -> int | None:
         """Tumble smoothly through every orientation (magnetometer calibration), then stop."""
