@@ -40,3 +40,12 @@ def test_the_fixture_comes_from_the_entry_point(tmp_path):
     done = run_pytest(tmp_path, "-p", "no:minimu_ahrs", "test_example.py")
     out = done.stdout + done.stderr
     assert done.returncode != 0 and "fixture 'minimu_unit' not found" in out, out
+
+
+def test_the_readme_quotes_the_bounds_as_they_are():
+    from mavlink.testing import bounds
+    section = (ROOT / "README.md").read_text(encoding="utf-8").split("## Testing your code against the unit")[1]
+    quoted = re.findall(r"`([A-Z_]+_(?:S|DEG))` \((\d+(?:\.\d+)?) ?(?:s|°)\)", section)
+    assert {name for name, _ in quoted} >= {"FIRST_ATTITUDE_S", "CONVERGE_DEG", "CONVERGE_S", "FAULT_S"}
+    for name, value in quoted:
+        assert getattr(bounds, name) == float(value), name
