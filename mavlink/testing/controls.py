@@ -174,7 +174,8 @@ class Controls:
 
     def magnet(self, field_ned_gauss=(0.3, 0.0, 0.0)) -> None:
         """A magnet near the board, fixed to the earth: this field (NED, gauss) adds to the
-        earth's; (0, 0, 0) takes it away. Beyond the magnetometer's range its axes saturate."""
+        earth's; (0, 0, 0) takes it away. Within the magnetometer's range it pulls the heading
+        (unless the filter rejects the changed strength or dip); beyond it the axes saturate."""
         f = tuple(float(v) for v in field_ned_gauss)
         e = self._earth_field_gauss
         self.sim.world.field_ned_gauss = (e[0] + f[0], e[1] + f[1], e[2] + f[2])
