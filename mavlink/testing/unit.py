@@ -286,14 +286,14 @@ class ThreadUnit(SimulatedUnit):
     def _call(self, op: str, **args):
         if op not in OPS:
             raise ValueError(f"unknown operation {op!r}")
-        fn = getattr(self.controls, op)
         thread = self._thread
-        if thread is None or not thread.is_alive():
+        if thread is None:
+            raise UnitError("the unit is not started: start() it, or use start_unit()")
+        fn = getattr(self.controls, op)
+        if not thread.is_alive():
             if self._failure is not None:
                 raise UnitError(f"the unit's loop failed: {self._failure!r}") from self._failure
-            if thread is not None:
-                raise UnitError("the unit is stopped")
-            return fn(**args)                    # not started: nothing else touches the simulator
+            raise UnitError("the unit is stopped")
         future: Future = Future()
         self._calls.put((lambda: fn(**args), future))
         deadline = time.monotonic() + bounds.CALL_S
@@ -311,12 +311,14 @@ class ThreadUnit(SimulatedUnit):
     def stop(self) -> None:
         """Stop the loop, join its thread and close the link (idempotent)."""
         self._stop.set()
-        if self._thread is not None:
-            self._thread.join(timeout=bounds.STOP_S)
-            if self._thread.is_alive():
-                raise UnitError(f"the unit's thread did not stop within {bounds.STOP_S} s")
-        if self.service is not None:
-            self.service.close()
+        try:
+            if self._thread is not None:
+                self._thread.join(timeout=bounds.STOP_S)
+                if self._thread.is_alive():
+                    raise UnitError(f"the unit's thread did not stop within {bounds.STOP_S} s")
+        finally:
+            if self.service is not None:
+                self.service.close()
 
 
 def start_unit(mode: str = "thread", **options) -> SimulatedUnit:
