@@ -1,10 +1,11 @@
 """What a test can rely on, in seconds and degrees: generous, for a busy CI machine.
 
-Measured on a loaded two-core machine (load average 3.5-4.5: six test suites at once) by
-`nice -n 10 python bench/bench_testing_unit.py --runs 5` (times) and on a FakeClock over 40
-seeds x (v1, v5) (the "typical" tilt); each bound is many times the worst figure measured:
+Measured on a loaded two-core machine (load average 3.5-4.5, then 9.5: several test suites at
+once) by `nice -n 10 python bench/bench_testing_unit.py --runs 5` (times; worst of both runs) and
+on a FakeClock over 40 seeds x (v1, v5) (the "typical" tilt); each bound is many times the worst:
 
-  start_unit() to the first ATTITUDE      thread median 0.02 s, max 0.30 s; process median 0.52, max 0.75 s
+  start_unit() to the first ATTITUDE      thread median 0.02-0.04 s, max 0.30 s; process median
+                                          0.5-1.0 s, max 1.17 s
   30 deg roll step (1 s turn) to within   median 1.05 s after hold(), max 1.06 s: the first ATTITUDE
     CONVERGE_DEG of the truth             stamped at or after done_ms already is (22-36 ms after it)
   error while still, errors="noise"       0.1-0.2 deg
@@ -12,7 +13,7 @@ seeds x (v1, v5) (the "typical" tilt); each bound is many times the worst figure
   tilt, errors="typical", 10 s after a    median 2.3 deg, worst 7.2 deg (seed 7): uncalibrated, the
     hold started 0.5 s after boot         accelerometer's bias and the gyro's bias (the filter learns
                                           it at rest) tilt the estimate
-  the README example test                 median 7.2 s, max 7.5 s
+  the README example test                 median 7.2-7.9 s, max 8.4 s
 
 START_S           start_unit() returns within this (the subprocess imports numpy and pymavlink).
 FIRST_ATTITUDE_S  the first ATTITUDE arrives within this of the client's first message (udp) or
