@@ -19,7 +19,12 @@ def test_the_fixtures_take_options_and_clean_up(pytester):
         def test_factory(minimu_unit_factory):
             a, b = minimu_unit_factory(), minimu_unit_factory(link="tcp", board="v3")
             assert a.port != b.port and b.connection_string.startswith("tcp:")
-            a.hold(roll_deg=5)
+            from ahrs.sim.motion import Rest, Turn
+            now_ms = a.time_boot_ms()
+            assert a.follow([Rest(0.1), Turn((0.0, 0.0, 1.0), 10.0, 0.5, "ned")]) >= now_ms + 600
+            assert a.turn(5.0, axis=(0.0, 1.0, 0.0), duration_s=0.2) >= now_ms + 200
+            assert a.turn(5.0, axis="yaw") is None
+            assert b.hold(roll_deg=5) >= b.time_boot_ms()
     ''')
     before = resources()
     result = pytester.runpytest_inprocess("-p", "no:cacheprovider", "-p", "no:xdist")
