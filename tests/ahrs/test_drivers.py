@@ -13,7 +13,7 @@ import pytest
 from ahrs import quat
 from ahrs.clock import FakeClock
 from ahrs.drivers import l3g, lsm6
-from ahrs.drivers.minimu9 import VERSION_CONFIGS, open_board
+from ahrs.drivers.minimu9 import PROFILES, VERSION_CONFIGS, open_board
 from ahrs.sim.board import VERSIONS, SimBoard
 from ahrs.sim.errors import ErrorModel, GyroErrors
 from ahrs.sim.motion import Still
@@ -24,7 +24,7 @@ POSE = quat.normalize(quat.mul(quat.from_euler_zyx(0.3, -0.5, 2.0), (0.0, 1.0, 0
 # A constant gyro "bias" is a known, distinct rate per axis the truth can be compared with.
 RATE = (0.35, -0.61, 1.17)
 
-# Expected configuration bytes per version: (address, register) -> value after configure().
+# Expected configuration bytes per version in the paper profile: (address, register) -> value.
 EXPECTED = {
     "v1": {(0x18, 0x20): 0x37, (0x18, 0x21): 0x00, (0x18, 0x22): 0x00, (0x18, 0x23): 0x00, (0x18, 0x24): 0x00,
            (0x1E, 0x00): 0x1C, (0x1E, 0x01): 0xC0, (0x1E, 0x02): 0x00,
@@ -44,10 +44,11 @@ EXPECTED = {
 }
 
 
-def make(version, motion=None, errors=None, seed=0):
+def make(version, motion=None, errors=None, seed=0, profile="paper"):
+    """The board in the paper's configuration profile (EXPECTED) unless `profile` says otherwise."""
     clock = FakeClock(10.0)
     sim = SimBoard(clock, motion or Still(POSE), errors, seed, version=version)
-    board = open_board(sim.bus, clock)
+    board = open_board(sim.bus, clock, profile=profile)
     return clock, sim, board
 
 
@@ -66,9 +67,29 @@ def test_configuration_registers_hold_exactly_the_intended_bytes(version):
         assert sim.chips[addr].regs[reg] == value, f"{version} 0x{addr:02X} reg 0x{reg:02X}"
 
 
+# The default ("accuracy") profile, the registers it changes (issue 18): gyro CTRL_REG1 / CTRL2_G,
+# gyro CTRL_REG4 (BDU), accelerometer range (and BDU) registers.
+EXPECTED_ACCURACY = {
+    "v1": {(0x69, 0x20): 0x6F, (0x69, 0x23): 0xA0, (0x18, 0x23): 0xB0},    # 200 Hz BW 50 Hz; ±8 g BDU
+    "v2": {(0x6B, 0x20): 0x6F, (0x6B, 0x23): 0xA0, (0x19, 0x23): 0xA8},    # 190 Hz BW 50; ±8 g HR BDU
+    "v3": {(0x6B, 0x20): 0x6F, (0x1D, 0x21): 0x20, (0x1D, 0x25): 0x20},    # ±16 g; mag ±4 G
+    "v5": {(0x6B, 0x10): 0x64, (0x6B, 0x11): 0x4C},                        # 416 Hz ±16 g; 104 Hz 2000 dps
+    "v6": {(0x6B, 0x10): 0x64, (0x6B, 0x11): 0x4C},
+}
+
+
+@pytest.mark.parametrize("version", sorted(EXPECTED_ACCURACY))
+def test_the_default_profile_holds_its_bytes(version):
+    _, sim, board = make(version, profile="accuracy")
+    assert board.config == VERSION_CONFIGS[version]
+    for (addr, reg), value in EXPECTED_ACCURACY[version].items():
+        assert sim.chips[addr].regs[reg] == value, f"{version} 0x{addr:02X} reg 0x{reg:02X}"
+
+
 def test_v1_is_the_papers_configuration():
-    """SPEC §1 / reference §2.3, §3.2: 400 Hz normal ±2 g, 220 Hz ±5.6 G continuous, 100 Hz 2000 dps."""
-    cfg = VERSION_CONFIGS["v1"]
+    """SPEC §1 / reference §2.3, §3.2: 400 Hz normal ±2 g, 220 Hz ±5.6 G continuous, 100 Hz 2000 dps
+    (the paper profile, selectable: serve --board-config paper)."""
+    cfg = PROFILES["paper"]["v1"]
     assert (cfg.accel.odr_hz, cfg.accel.range_g, cfg.accel.bdu) == (400, 2, False)
     assert (cfg.mag.odr_hz, cfg.mag.range_gauss) == (220, 5.6)
     assert (cfg.gyro.odr_hz, cfg.gyro.range_dps, cfg.gyro.bdu) == (100, 2000, False)
