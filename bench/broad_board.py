@@ -2,7 +2,7 @@
 
     nice -n 10 python bench/broad_board.py [--versions v1,v5] [--profiles paper,accuracy]
                                            [--seeds 1,2,3] [--trials 05,24] [--filter quaternion]
-                                           [--set KEY=VALUE ...] [--no-vqf]
+                                           [--set KEY=VALUE ...] [--no-vqf] [--lead]
 
 Each recording runs through `mavlink.unit.board_replay.replay_board` (the simulated chips at their
 seeded true rates, bandwidth, range, noise and calibration residual, read by the real drivers on
@@ -52,7 +52,7 @@ def _vqf_quat(res):
 
 
 def _run(job):
-    path, version, profile, seed, fname, settings, with_vqf = job
+    path, version, profile, seed, fname, settings, with_vqf, lead = job
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
     from ahrs.drivers.minimu9 import PROFILES
     from ahrs.fusion.base import make_filter
@@ -60,7 +60,7 @@ def _run(job):
     bs = _tool()
     rec = bs.load_recordings(path.parent, [path.stem])[0]
     res = replay_board(rec["t"], rec["gyr"], rec["acc"], rec["mag"] / UT_PER_GAUSS, make_filter(fname, **settings),
-                       version, PROFILES[profile][version], seed)
+                       version, PROFILES[profile][version], seed, lead=lead)
     score = lambda q: bs.broad_rmse(q, rec["quat"], rec["movement"])["total"]  # noqa: E731
     ours = score(bs.quat_mult(bs.C_NED, res.at(rec["t"])))
     # VQF's earth frame is already BROAD's ENU (x east, y magnetic north, z up)
@@ -77,6 +77,7 @@ def main() -> int:
     p.add_argument("--filter", default="quaternion")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     p.add_argument("--no-vqf", action="store_true")
+    p.add_argument("--lead", action="store_true", help="tell the filter the gyro's group delay (set_delay)")
     p.add_argument("--per-recording", action="store_true")
     p.add_argument("--jobs", type=int, default=2)
     args = p.parse_args()
@@ -88,7 +89,7 @@ def main() -> int:
         files = [f for f in files if any(f.stem.startswith(x) for x in args.trials.split(","))]
     if not files:
         raise SystemExit("no BROAD recordings found")
-    jobs = [(f, v, pr, int(s), args.filter, settings, not args.no_vqf)
+    jobs = [(f, v, pr, int(s), args.filter, settings, not args.no_vqf, args.lead)
             for v in args.versions.split(",") for pr in args.profiles.split(",")
             for s in args.seeds.split(",") for f in files]
     with Pool(args.jobs) as pool:

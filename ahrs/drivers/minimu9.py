@@ -416,9 +416,11 @@ class MinImu9:
 
 
 def open_board(bus: I2CBus, clock: Clock, version: str | None = None,
-               config: BoardConfig | None = None, profile: str = DEFAULT_PROFILE) -> MinImu9:
+               config: BoardConfig | None = None, profile: str = "paper") -> MinImu9:
     """Detect (or, with `version`, assume) the board on `bus`, configure it and return it; without
-    `config`, the configuration of `profile` ("accuracy" or "paper", PROFILES) for that version."""
+    `config`, the configuration of `profile` ("accuracy" or "paper", PROFILES) for that version.
+    The service opens DEFAULT_PROFILE (ahrs.imu_source.open_imu); this library default stays the
+    paper's, which the test rigs and mavlink.testing were written against (issue 18 note)."""
     if profile not in PROFILES:
         raise ValueError(f"unknown configuration profile {profile!r}; choose one of {', '.join(PROFILES)}")
     info = detect(bus, version)

@@ -188,8 +188,9 @@ class Result:
 
 def replay_board(t_s: Iterable[float], gyro_rad_s: np.ndarray, accel_m_s2: np.ndarray, mag_gauss: np.ndarray,
                  filt: OrientationFilter, version: str = "v5", config: minimu9.BoardConfig | None = None,
-                 seed: int = 0, residual: Residual = Residual()) -> Result:
-    """Run the recording through simulated board `version` read by the real drivers; see the module."""
+                 seed: int = 0, residual: Residual = Residual(), lead: bool = False) -> Result:
+    """Run the recording through simulated board `version` read by the real drivers; see the module.
+    `lead`: tell the filter the gyro's group delay (set_delay; not yet what the service does)."""
     t = np.asarray(list(t_s), float)
     if len(t) < 2 or not np.all(np.diff(t) > 0):
         raise ValueError("the recording needs at least two rows with increasing time")
@@ -217,7 +218,8 @@ def replay_board(t_s: Iterable[float], gyro_rad_s: np.ndarray, accel_m_s2: np.nd
 
     board = minimu9.open_board(sim.bus, clock, version, config)
     tell_ranges(filt, config)
-    tell_delay(filt, board)
+    if lead:
+        tell_delay(filt, board)
     tap = _Tap(filt)
     sampler = Sampler(board, tap, SensorModels(), clock)
     period = sampler.period_s

@@ -1,8 +1,9 @@
 """What the chips' digital filters do to a signal: bandwidth and delay per configuration (datasheets).
 
 The simulator's register models quantise and clip but do not filter; the board replay
-(board_replay.py) band-limits the truth with these figures, and the unit tells its filter the
-gyro's group delay (`gyro_delay_s`) so the estimate it reports is not late by it.
+(board_replay.py) band-limits the truth with these figures; `tell_delay` gives a filter the gyro's
+group delay (`gyro_delay_s`) so the estimate it reports is not late by it (opt-in: `replay
+--board` with `lead`; the service does not yet, as a tlog replay could not reproduce it).
 """
 from __future__ import annotations
 

@@ -9,7 +9,6 @@ from dataclasses import dataclass
 
 from ahrs.clock import Clock
 from ahrs.fusion.guard import tell_ranges
-from mavlink.unit.chip_filters import tell_delay
 from mavlink.protocol import connect, ftp, param_protocol, signing, stream_control
 from mavlink.protocol.links import Link
 from mavlink.unit import live, sensor_faults, settings
@@ -38,7 +37,6 @@ def build_unit(board, clock: Clock, links: list[Link], registry: Registry | None
         persistence.load(keep=registry.non_defaults())   # values already set (command line) win
     sampler = Sampler(board, settings.build_filter(registry), settings.sensor_models(registry), clock=clock)
     tell_ranges(sampler.filter, getattr(board, "config", None))    # saturated samples recognised
-    tell_delay(sampler.filter, board)                              # the gyro filter's delay made up
     service = Service(sampler, clock, registry, links)
     live.install(service)
     param_protocol.install(service, persistence)

@@ -11,7 +11,6 @@ import logging
 from typing import Mapping
 
 from ahrs.fusion.guard import tell_ranges
-from mavlink.unit.chip_filters import tell_delay
 from mavlink.unit.settings import (MODEL_PARAMS, SENSOR_OF_PREFIX, build_filter, filter_name, filter_params,
                                    sensor_models)
 from params.table import CALIBRATION_RESULTS
@@ -45,7 +44,6 @@ class LiveSettings:
         if names & filter_params(current):
             sampler.filter = build_filter(registry)
             tell_ranges(sampler.filter, getattr(sampler.board, "config", None))
-            tell_delay(sampler.filter, sampler.board)
             self.filter_rebuilds += 1
             log.info("filter %s rebuilt (%s changed)", current, ", ".join(sorted(names)))
         elif names & CALIBRATION_RESULTS:

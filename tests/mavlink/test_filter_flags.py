@@ -21,10 +21,9 @@ def _run(service, clock, seconds):
 def test_dropped_samples_make_the_ahrs_unhealthy_for_a_while_and_say_why():
     clock = FakeClock(10.0)
     sim = SimBoard(clock, Still(), version="v5")
-    service = build_unit(open_board(sim.bus, clock), clock, [], Registry())
+    service = build_unit(open_board(sim.bus, clock, profile="accuracy"), clock, [], Registry())
     try:
         filt = service.sampler.filter
-        assert filt._lead_s > 0.0                      # compose told it the gyro's delay
         assert math.isfinite(filt._guard.accel_clip_m_s2)   # ... and the full scales
         _run(service, clock, 4.0)
         assert "ahrs" in service.health.healthy
