@@ -159,30 +159,30 @@ class L3gGyro:
         data = self.bus.read(self.addr, Reg.OUT_TEMP | AUTO_INCREMENT, 8)
         status = data[1]
         if not status & STATUS_ZYXDA:
-            self.timing.read(self.clock.now_s(), 0)
+            self.timing.empty(self.clock.now_s())
             return []
         if self._settle.drop():
             return []
         raw = struct.unpack_from("<3h", data, 2)
         temp_c = TEMP_REF_C - struct.unpack_from("b", data, 0)[0]
-        now, overrun = self.clock.now_s(), bool(status & STATUS_ZYXOR)
-        t_s = self.timing.read(now, 1, self.timing.made_since(now) if overrun else 1)[-1]
-        return [self._sample(t_s, raw, temp_c, overrun)]
+        t_s, made = self.timing.ready(self.clock.now_s())
+        return [self._sample(t_s, raw, temp_c, bool(status & STATUS_ZYXOR) or made > 1)]
 
     def _read_fifo(self) -> list[GyroSample]:
         src = self.bus.read(self.addr, Reg.FIFO_SRC_REG, 1)[0]
         full = bool(src & FIFO_SRC_OVRN)
         n = FIFO_DEPTH if full else src & FIFO_SRC_FSS
         if n == 0:
-            self.timing.read(self.clock.now_s(), 0)
+            self.timing.empty(self.clock.now_s())
             return []
         data = self.bus.read(self.addr, Reg.OUT_X_L | AUTO_INCREMENT, 6 * n)
         now = self.clock.now_s()
         if now - self._temp_t_s >= TEMP_PERIOD_S:
             self._temp_c = TEMP_REF_C - struct.unpack("b", self.bus.read(self.addr, Reg.OUT_TEMP, 1))[0]
             self._temp_t_s = now
-        # A full FIFO may have overwritten older samples: how many, the elapsed time says.
-        stamps = self.timing.read(now, n, self.timing.made_since(now) if full else n)
+        if full:
+            self.timing.overrun()           # older samples may be overwritten: count them no more
+        stamps = self.timing.counted(now, n)
         out = []
         for i in range(n):
             if self._settle.drop():

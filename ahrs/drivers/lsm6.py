@@ -156,7 +156,7 @@ class Lsm6Gyro(_Lsm6Part):
     def read(self) -> list[GyroSample]:
         data = self.bus.read(self.addr, Reg.STATUS_REG, 10)     # IF_INC: plain sub-address (§5.1)
         if not data[0] & STATUS_GDA:
-            self.timing.read(self.clock.now_s(), 0)
+            self.timing.empty(self.clock.now_s())
             return []
         if self._settle.drop():
             return []
@@ -165,9 +165,8 @@ class Lsm6Gyro(_Lsm6Part):
         now = self.clock.now_s()
         self.health.observe(raw, CLIP)
         s = self._scale
-        made = self.timing.made_since(now)              # no overrun flag outside the FIFO
+        t_s, made = self.timing.ready(now)              # no overrun flag outside the FIFO
         late = made > 1
-        t_s = self.timing.read(now, 1, made)[-1]
         return [GyroSample(t_s, (gx * s, gy * s, gz * s), raw, TEMP_ZERO_C + temp_raw / self._temp_scale,
                            overrun=late)]
 

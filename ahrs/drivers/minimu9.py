@@ -325,6 +325,10 @@ class MinImu9:
         return self.gyro.timing.period_s
 
     @property
+    def gyro_period_measured(self) -> bool:
+        return self.gyro.timing.warmed_up
+
+    @property
     def health(self) -> dict[str, SensorHealth]:
         return {"gyro": self.gyro.health, "accel": self.accel.health, "mag": self.mag.health}
 

@@ -56,6 +56,12 @@ class Sampler:
         measured = getattr(self.board, "gyro_period_s", None)
         return measured if isinstance(measured, float) and measured > 0 else self.nominal_period_s
 
+    @property
+    def period_measured(self) -> bool:
+        """True once the driver has measured the gyro's period (until then the service polls early
+        enough to catch a chip a few percent fast)."""
+        return bool(getattr(self.board, "gyro_period_measured", False))
+
     def _read(self, name: str, fn):
         try:
             value = fn()

@@ -56,6 +56,8 @@ RATE_PARAMS = {"ATTITUDE": "SR_ATTITUDE", "ATTITUDE_QUATERNION": "SR_ATT_QUAT",
 SAMPLE_LOCKED = frozenset({"ATTITUDE", "ATTITUDE_QUATERNION", "SCALED_IMU", "RAW_IMU", "VFR_HUD"})
 BOOT_S = 1.0                      # system_status BOOT for at least this long after start
 POLL_LEAD = 0.985                 # after a sample: next poll this fraction of a period later
+POLL_LEAD_UNMEASURED = 0.85       # ... while the gyro's true period is not measured yet (±5 %),
+POLL_RETRIES_UNMEASURED = 8       # with retries up to 1.09 periods (ahrs/drivers/timing.py)
 POLL_RETRY = 0.03                 # after an empty poll: retry this fraction of a period later
 POLL_RETRIES = 3                  # empty polls in a row before falling back to the period grid
 HEALTH_PERIOD_S = 0.1
@@ -369,14 +371,16 @@ class Service:
     def _poll(self, now_s: float) -> bool:
         # Early polls look at the gyro only; once they keep missing, read everything (a dead
         # gyro must not hide the other sensors).
-        n = self.sampler.poll(gyro_first=self._empty_polls < POLL_RETRIES)
+        measured = self.sampler.period_measured
+        retries = POLL_RETRIES if measured else POLL_RETRIES_UNMEASURED
+        n = self.sampler.poll(gyro_first=self._empty_polls < retries)
         period = self.sampler.period_s
         if n:
             self._empty_polls = 0
-            self._next_poll_s = now_s + POLL_LEAD * period
+            self._next_poll_s = now_s + (POLL_LEAD if measured else POLL_LEAD_UNMEASURED) * period
         else:
             self._empty_polls += 1
-            wait = POLL_RETRY if self._empty_polls <= POLL_RETRIES else 1.0
+            wait = POLL_RETRY if self._empty_polls <= retries else 1.0
             self._next_poll_s = self.clock.now_s() + wait * period
         return n > 0
 
