@@ -10,7 +10,8 @@ roll and pitch ±60° in 1 s). Every chip runs `--error` off nominal (gyro exact
 within ±3 %), or at nominal; with `estimate` the drivers stamp samples on the measured rate and
 the service polls on it, without it they stamp at the nominal period (the behaviour before
 issue 16). Reported: RMS tilt (roll/pitch) and heading error after the rest, degrees, mean over
-seeds, and gyro samples lost.
+seeds, and gyro samples lost (made by the chip and never fused, the 2 dropped after
+configuration included).
 """
 from __future__ import annotations
 
@@ -72,7 +73,7 @@ def run(version: str, error: float, estimate: bool, seconds: float, seed: int) -
             next_eval = now + 0.05
         late = rng.expovariate(1 / 0.0005) + (0.020 if rng.random() < 0.02 else 0.0)
         clock.set(max(nxt, now + 1e-4) + late)
-    made = sim.gyro.gyro.produced
+    made = sim.gyro.gyro.last_k          # samples the gyro made since it was configured
     return {"tilt": math.sqrt(tilt2 / max(1, n_eval)), "heading": math.sqrt(head2 / max(1, n_eval)),
             "lost": made - service.sampler.latest.samples, "made": made,
             "rate_hz": board.gyro.timing.rate_hz, "true_hz": sim.true_odr_hz("gyro")}
