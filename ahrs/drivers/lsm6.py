@@ -9,9 +9,23 @@ Gyro read: one 10-byte burst from STATUS_REG (0x1E): STATUS, a reserved byte (0x
 then the gyro words; it never touches the accelerometer words, whose data-ready it would clear.
 Accel read: STATUS_REG, then the 6 data bytes only when XLDA is set.
 
-FIFO: not used on the LSM6 (its FIFO is a different, pattern-based design; issue 3 leaves it
-optional). These chips have no overrun flag outside the FIFO, so `overrun` is inferred from
-time: more than 1.5 sample periods since the previous sample means at least one was lost.
+Gyro FIFO (`fifo=True`, the default; issue 16): continuous mode, gyro only, so a reader that is
+late loses nothing (8 kbyte on the LSM6DS33, 9 kbyte on the LSM6DSO: seconds of gyro data).
+- LSM6DS33: FIFO_CTRL3 (0x08) DEC_FIFO_GYRO = 001 (every sample), DEC_FIFO_XL = 000 (none),
+  FIFO_CTRL5 (0x0A) ODR_FIFO = the gyro's ODR code, FIFO_MODE = 110 (continuous) (datasheet
+  §9.6–9.8). FIFO_STATUS1..4 (0x3A–0x3D) in one read: DIFF_FIFO unread 16-bit words, OVER_RUN,
+  and the pattern index of the next word (0 = X of a sample); samples are whole X, Y, Z word
+  triples read as one burst from FIFO_DATA_OUT_L (0x3E), which wraps 0x3F → 0x3E (Linux
+  st_lsm6dsx reads it so).
+- LSM6DSO: FIFO_CTRL3 (0x09) BDR_GY = the gyro's ODR code, BDR_XL = 0; FIFO_CTRL4 (0x0A)
+  FIFO_MODE = 110 (datasheet §9.3–9.4). FIFO_STATUS1/2 (0x3A/0x3B): DIFF_FIFO entries (10 bits)
+  and FIFO_OVR_IA; entries are a TAG byte (sensor in bits 7:3, gyro = 0x01) and six data bytes,
+  read as one burst from FIFO_DATA_OUT_TAG (0x78), which wraps 0x7E → 0x78.
+At most FIFO_BURST samples per read (the rest the next time). Samples are stamped on the
+measured rate from the exact FIFO count (timing.py); OUT_TEMP is read at most once a second.
+
+Without the FIFO these chips have no overrun flag, so a lost sample is inferred from time
+(timing.py `ready`).
 """
 from __future__ import annotations
 
@@ -28,6 +42,12 @@ from .timing import SampleClock
 
 class Reg(IntEnum):
     FUNC_CFG_ACCESS = 0x01
+    DS33_FIFO_CTRL3 = 0x08
+    DSO_FIFO_CTRL3 = 0x09
+    FIFO_CTRL_MODE = 0x0A          # DS33 FIFO_CTRL5 (ODR_FIFO 6:3, FIFO_MODE 2:0) / DSO FIFO_CTRL4
+    FIFO_STATUS1 = 0x3A
+    DS33_FIFO_DATA_OUT_L = 0x3E
+    DSO_FIFO_DATA_OUT_TAG = 0x78
     FIFO_CTRL5 = 0x0A
     INT1_CTRL = 0x0D
     INT2_CTRL = 0x0E
@@ -74,6 +94,12 @@ CTRL3_C_IF_INC = 0x04                # reset value of CTRL3_C is IF_INC alone (d
 STATUS_XLDA, STATUS_GDA, STATUS_TDA = 0x01, 0x02, 0x04
 CLIP = (-32768, 32767)
 LATE_PERIODS = 1.5
+FIFO_MODE_CONTINUOUS = 0b110
+DS33_DEC_GYRO_NONE = 0b001 << 3          # FIFO_CTRL3 DEC_FIFO_GYRO: every sample
+DSO_TAG_GYRO = 0x01
+FIFO_OVERRUN = 0x40                      # FIFO_STATUS2 bit 6 on both chips
+FIFO_BURST = 64                          # samples per read at most
+TEMP_PERIOD_S = 1.0
 
 
 def _check_chip(chip: str) -> None:
@@ -85,6 +111,7 @@ class Lsm6GyroConfig:
     odr_hz: float = 104          # nearest to SPEC §1's 100 Hz
     range_dps: int = 2000        # SPEC §1
     chip: str = "LSM6DS33"
+    fifo: bool = True            # continuous-mode gyro FIFO: no sample lost when the reader is late
 
     def __post_init__(self):
         _check_chip(self.chip)
@@ -93,9 +120,16 @@ class Lsm6GyroConfig:
 
     def registers(self) -> list[tuple[Reg, int]]:
         fs = GYRO_FULL_SCALE_BY_CHIP[self.chip][self.range_dps][0]
-        return [(Reg.CTRL3_C, CTRL3_C_BDU | CTRL3_C_IF_INC),             # §4; BDU: no torn samples
-                (Reg.CTRL7_G, 0x00),                                      # HPF off (§4)
-                (Reg.CTRL2_G, ODR_BY_CHIP[self.chip][self.odr_hz] << 4 | fs << 2)]
+        odr = ODR_BY_CHIP[self.chip][self.odr_hz]
+        regs = [(Reg.CTRL3_C, CTRL3_C_BDU | CTRL3_C_IF_INC),             # §4; BDU: no torn samples
+                (Reg.CTRL7_G, 0x00)]                                      # HPF off (§4)
+        regs.append((Reg.FIFO_CTRL_MODE, 0x00))                           # bypass: empties the FIFO
+        if self.fifo and self.chip == "LSM6DS33":
+            regs += [(Reg.DS33_FIFO_CTRL3, DS33_DEC_GYRO_NONE),
+                     (Reg.FIFO_CTRL_MODE, odr << 3 | FIFO_MODE_CONTINUOUS)]
+        elif self.fifo:
+            regs += [(Reg.DSO_FIFO_CTRL3, odr << 4), (Reg.FIFO_CTRL_MODE, FIFO_MODE_CONTINUOUS)]
+        return regs + [(Reg.CTRL2_G, odr << 4 | fs << 2)]                 # last: the gyro starts
 
     @property
     def rad_s_per_lsb(self) -> float:
@@ -152,8 +186,22 @@ class Lsm6Gyro(_Lsm6Part):
         super().__init__(bus, addr, clock, config)
         self._scale = config.rad_s_per_lsb
         self._temp_scale = TEMP_LSB_PER_C[config.chip]
+        self._temp_c: float | None = None
+        self._temp_t_s = -float("inf")
+
+    def configure(self) -> None:
+        super().configure()
+        self._temp_t_s = -float("inf")
 
     def read(self) -> list[GyroSample]:
+        return self._read_fifo() if self.config.fifo else self._read_single()
+
+    def _sample(self, t_s: float, raw, temp_c, overrun: bool) -> GyroSample:
+        self.health.observe(raw, CLIP)
+        s = self._scale
+        return GyroSample(t_s, (raw[0] * s, raw[1] * s, raw[2] * s), raw, temp_c, overrun)
+
+    def _read_single(self) -> list[GyroSample]:
         data = self.bus.read(self.addr, Reg.STATUS_REG, 10)     # IF_INC: plain sub-address (§5.1)
         if not data[0] & STATUS_GDA:
             self.timing.empty(self.clock.now_s())
@@ -161,14 +209,44 @@ class Lsm6Gyro(_Lsm6Part):
         if self._settle.drop():
             return []
         temp_raw, gx, gy, gz = struct.unpack_from("<4h", data, 2)
-        raw = (gx, gy, gz)
+        t_s, made = self.timing.ready(self.clock.now_s())        # no overrun flag outside the FIFO
+        return [self._sample(t_s, (gx, gy, gz), TEMP_ZERO_C + temp_raw / self._temp_scale, made > 1)]
+
+    def _read_fifo(self) -> list[GyroSample]:
+        dso = self.config.chip == "LSM6DSO"
+        status = self.bus.read(self.addr, Reg.FIFO_STATUS1, 4)
+        unread = status[0] | (status[1] & (0x03 if dso else 0x0F)) << 8
+        overrun = bool(status[1] & FIFO_OVERRUN)
+        if dso:
+            n = min(unread, FIFO_BURST)
+            size, start = 7, Reg.DSO_FIFO_DATA_OUT_TAG
+        else:
+            skip = (3 - status[2] % 3) % 3 if status[2] % 3 else 0    # realign on a sample's X word
+            if skip:
+                self.bus.read(self.addr, Reg.DS33_FIFO_DATA_OUT_L, 2 * skip)
+            n = min((unread - skip) // 3, FIFO_BURST)
+            size, start = 6, Reg.DS33_FIFO_DATA_OUT_L
         now = self.clock.now_s()
-        self.health.observe(raw, CLIP)
-        s = self._scale
-        t_s, made = self.timing.ready(now)              # no overrun flag outside the FIFO
-        late = made > 1
-        return [GyroSample(t_s, (gx * s, gy * s, gz * s), raw, TEMP_ZERO_C + temp_raw / self._temp_scale,
-                           overrun=late)]
+        if n <= 0:
+            self.timing.empty(now)
+            return []
+        data = self.bus.read(self.addr, start, size * n)
+        if dso:
+            words = [data[size * i + 1:size * i + 7] for i in range(n) if data[size * i] >> 3 == DSO_TAG_GYRO]
+        else:
+            words = [data[size * i:size * i + 6] for i in range(n)]
+        if now - self._temp_t_s >= TEMP_PERIOD_S:
+            raw_t = struct.unpack("<h", self.bus.read(self.addr, Reg.OUT_TEMP_L, 2))[0]
+            self._temp_c, self._temp_t_s = TEMP_ZERO_C + raw_t / self._temp_scale, now
+        if overrun:
+            self.timing.overrun()            # the FIFO dropped its oldest: count them no more
+        stamps = self.timing.counted(now, len(words))
+        out = []
+        for i, w in enumerate(words):
+            if self._settle.drop():
+                continue
+            out.append(self._sample(stamps[i], struct.unpack("<3h", w), self._temp_c, overrun and i == 0))
+        return out
 
 
 class Lsm6Accel(_Lsm6Part):

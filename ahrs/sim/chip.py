@@ -111,6 +111,7 @@ class SimStream:
         self.lost = 0                                 # samples dropped by a full FIFO
         self.produced = 0
         self.last_t_s: float | None = None            # true instant of the newest sample made
+        self.sink: Callable[[bytes], None] | None = None   # gets every sample (a chip's own FIFO)
         self._stuck: tuple[int, int] | None = None    # (axis, frozen count)
         self.reset()
 
@@ -161,7 +162,13 @@ class SimStream:
         if self.fifo_mode is None:
             if self.ready or new > 1:
                 self.overrun = True
-            regs[self.out_base:self.out_base + 6] = self.make(t0 + k * period, faults)
+            if self.sink is not None:                 # a FIFO elsewhere takes every sample
+                for j in range(self.last_k + 1, k + 1):
+                    data = self.make(t0 + j * period, faults)
+                    self.sink(data)
+            else:
+                data = self.make(t0 + k * period, faults)
+            regs[self.out_base:self.out_base + 6] = data
             self.ready = True
         else:
             depth = self.fifo_depth

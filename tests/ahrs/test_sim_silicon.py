@@ -105,3 +105,29 @@ def test_gyro_samples_are_stamped_on_the_chips_measured_rate(version, error):
             assert all(b.t_s - a.t_s == pytest.approx(true_period, rel=2e-3) for a, b in zip(got, got[1:]))
     assert board.gyro.timing.rate_hz == pytest.approx(sim.true_odr_hz("gyro"), rel=1e-3)
     assert worst_s < 0.25 / board.rates_hz["gyro"], worst_s          # within a quarter period
+
+
+@pytest.mark.parametrize("version", ["v5", "v6"])
+def test_the_lsm6_fifo_keeps_every_gyro_sample_through_a_100_ms_stall(version):
+    from dataclasses import replace
+    from ahrs.drivers.minimu9 import VERSION_CONFIGS
+
+    def lost(fifo: bool) -> int:
+        clock = FakeClock(1.0)
+        sim = SimBoard(clock, Still(), version=version, rate_errors={"gyro": 0.02})
+        cfg = VERSION_CONFIGS[version]
+        board = open_board(sim.bus, clock, config=replace(cfg, gyro=replace(cfg.gyro, fifo=fifo)))
+        poll_all(clock, board, 0.5)
+        k0, got = sim.gyro.gyro.last_k, 0
+        for dt in [0.005] * 40 + [0.100] + [0.005] * 40:      # a reader that stalls 100 ms once
+            clock.advance(dt)
+            samples = board.read_gyro()
+            got += len(samples)
+            assert all(b.t_s > a.t_s for a, b in zip(samples, samples[1:]))
+        for _ in range(10):
+            clock.advance(0.0)
+            got += len(board.read_gyro())
+        return (sim.gyro.gyro.last_k - k0) - got
+
+    assert lost(fifo=True) == 0
+    assert lost(fifo=False) >= 9                                # one sample per period of the stall
