@@ -49,6 +49,7 @@ class SensorHealth:
     reconfigured: int = 0
     reconfigured_at_s: float | None = None
     silent_reset_at_s: float | None = None
+    unlocked: int = 0                        # DLx magnetometer: read locks released (lsm303.py)
     samples: int = 0
     _same: list[int] = field(default_factory=lambda: [0, 0, 0], repr=False)
     _last: tuple[int, int, int] | None = field(default=None, repr=False)

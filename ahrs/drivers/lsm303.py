@@ -82,6 +82,7 @@ DLH_MAG_GAIN = {1.3: (0b001, 1055, 950), 1.9: (0b010, 795, 710), 2.5: (0b011, 63
                 4.0: (0b100, 430, 385), 4.7: (0b101, 375, 335), 5.6: (0b110, 320, 285),
                 8.1: (0b111, 230, 205)}
 MAG_SR_RDY = 0x01
+MAG_SR_LOCK = 0x02                 # some but not all six data registers read: locked (§2.2)
 MAG_MR_CONTINUOUS = 0b00
 
 ACCEL_CHIPS = ("LSM303DLH", "LSM303DLM", "LSM303DLHC")
@@ -188,7 +189,14 @@ class Lsm303Mag:
         return self.bus.read(self.addr, MagReg.MR_REG_M, 1)[0] == MAG_MR_CONTINUOUS
 
     def read(self) -> MagSample | None:
-        if not self.bus.read(self.addr, MagReg.SR_REG_M, 1)[0] & MAG_SR_RDY:
+        sr = self.bus.read(self.addr, MagReg.SR_REG_M, 1)[0]
+        if sr & MAG_SR_LOCK and not sr & MAG_SR_RDY:
+            # A read cut short (a bus error mid-burst, another master) left the data registers
+            # locked: no new sample would ever come. Reading all six releases them.
+            self.bus.read(self.addr, MagReg.OUT_X_H_M, 6)
+            self.health.unlocked += 1
+            return None
+        if not sr & MAG_SR_RDY:
             return None
         # All six data bytes in one burst (SR LOCK, §2.2); no MSB flag needed (§5.1).
         a, b, c = struct.unpack(">3h", self.bus.read(self.addr, MagReg.OUT_X_H_M, 6))

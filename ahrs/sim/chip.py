@@ -13,8 +13,12 @@ True output rate: a chip's samples come at its *true* rate, not the register's n
 94.7 Hz) times `1 + rate_error`, the oscillator error of this chip instance (a fraction, set by
 SimBoard from its seed, or by hand at any time). Both streams of a two-sensor chip share it.
 
-A transaction is atomic in simulated time (the clock does not move inside a read), so a burst
-never straddles an output update: BDU has no visible effect here and is not modelled.
+Torn reads (reference/minimu9.md §2.3 "Design note on BDU", §8.6): a transaction takes bus time,
+BYTE_S per byte at 400 kHz (§5.4), starting at the clock's now (which does not move). With BDU
+off (`bdu()` False) an output update that falls inside a burst is written at once, so the bytes
+after it come from the next sample: a high byte of one sample with the low byte of another. With
+BDU on the update waits for the end of the burst, as the chip's output registers wait for the
+MSB and LSB to be read.
 """
 from __future__ import annotations
 
@@ -201,6 +205,8 @@ class SimChip:
     ALWAYS_INCREMENT = False       # the DLx magnetometer increments without the flag
     WHO_AM_I_REG: int | None = 0x0F
     ACTUAL_ODR_FACTOR = 1.0        # the datasheet's actual output rate over the nominal one
+    BYTE_S = 9 / 400_000           # one byte + ACK at 400 kHz (reference §5.4)
+    HEADER_BYTES = 3               # address+W, sub-address, address+R before the first data byte
     read_only: frozenset[int] = frozenset()
 
     def __init__(self, clock: Clock, reset: dict[int, int], seed: int = 0):
@@ -237,6 +243,10 @@ class SimChip:
     def on_write(self, reg: int, value: int) -> None:
         """Side effects of a configuration write."""
 
+    def bdu(self) -> bool:
+        """Block data update on: output registers never change inside a burst (no tearing)."""
+        return True
+
     def fifo_stream(self, reg: int) -> SimStream | None:
         """The stream whose FIFO feeds `reg`, when that FIFO is on."""
         for s in self.streams:
@@ -257,9 +267,16 @@ class SimChip:
 
     def read(self, reg: int, length: int) -> bytes:
         addr, inc = self.sub_address(reg)
+        now = self.clock.now_s()
         self.refresh()
+        tear = length > 1 and not self.bdu()
+        factor = self.rate_factor()
         out = bytearray()
-        for _ in range(length):
+        for i in range(length):
+            if tear and i:                 # the bus has moved on: a sample due now is written now
+                for s in self.streams:
+                    if s.fifo_mode is None and s.out_base <= addr <= s.out_last:
+                        s.refresh(now + (self.HEADER_BYTES + i) * self.BYTE_S, self.faults, self.regs, factor)
             out.append(self.read_register(addr))
             if inc:
                 addr = self.next_address(addr)

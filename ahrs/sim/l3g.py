@@ -91,6 +91,9 @@ class SimL3G(SimChip):
     def _temperature(self, t_s: float) -> None:
         self.regs[Reg.OUT_TEMP] = int(round(TEMP_REF_C - self.world.temperature_at(t_s))) & 0xFF
 
+    def bdu(self) -> bool:
+        return bool(self.regs[Reg.CTRL_REG4] & CTRL4_BDU)
+
     def fifo_enabled(self) -> bool:
         return bool(self.regs[Reg.CTRL_REG5] & CTRL5_FIFO_EN) and \
             _FIFO_MODES.get(self.regs[Reg.FIFO_CTRL_REG] >> 5) is not None

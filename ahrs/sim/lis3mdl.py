@@ -53,6 +53,9 @@ class SimLis3mdl(SimChip):
                              lambda: 32767, on_sample=self._temperature)
         self.streams = [self.mag]
 
+    def bdu(self) -> bool:
+        return bool(self.regs[Reg.CTRL_REG5] & CTRL5_BDU)
+
     def odr_hz(self) -> float | None:
         if self.regs[Reg.CTRL_REG3] & 0x03 != 0b00:      # single conversion or power-down
             return None

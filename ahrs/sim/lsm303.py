@@ -101,6 +101,9 @@ class SimLsm303Accel(SimChip):
             return _LOW_POWER_HZ.get(pm)
         return _DR_HZ[(c1 >> 3) & 0x3]
 
+    def bdu(self) -> bool:
+        return bool(self.regs[AccelReg.CTRL_REG4_A] & CTRL4_BDU)
+
     def _digits(self) -> tuple[float, int]:
         """(mg per 12-bit digit, left shift of the value in the word)."""
         c4 = self.regs[AccelReg.CTRL_REG4_A]
@@ -165,9 +168,37 @@ class SimLsm303Mag(SimChip):
         x, y, z = c
         return struct.pack(">3h", x, z, y) if self._xzy else struct.pack(">3h", x, y, z)
 
+    # The read lock (§2.2 SR_REG_M LOCK): once some but not all six data registers have been
+    # read, new data is not placed in them until all six are read, or the mode or CRA changes.
+    _DATA = frozenset(range(MagReg.OUT_X_H_M, MagReg.OUT_X_H_M + 6))
+
+    def power_cycle(self) -> None:
+        super().power_cycle()
+        self._read_data: set[int] = set()
+
+    @property
+    def locked(self) -> bool:
+        return bool(self._read_data)
+
+    def refresh(self) -> None:
+        if not self.locked:                           # locked: the registers keep their sample
+            super().refresh()
+
+    def read_register(self, reg: int) -> int:
+        value = super().read_register(reg)
+        if reg in self._DATA:
+            self._read_data.add(reg)
+            if self._read_data == self._DATA:
+                self._read_data = set()
+        return value
+
+    def on_write(self, reg: int, value: int) -> None:
+        if reg in (MagReg.CRA_REG_M, MagReg.MR_REG_M):
+            self._read_data = set()
+
     def status(self, reg: int) -> int | None:
         if reg == MagReg.SR_REG_M:
-            return 0x04 | (0x01 if self.mag.ready else 0)           # REN | RDY
+            return SR_REN | (SR_LOCK if self.locked else 0) | (SR_RDY if self.mag.ready else 0)
         return None
 
 

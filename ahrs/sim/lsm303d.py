@@ -60,6 +60,9 @@ class SimLsm303D(SimChip):
         self.mag = SimStream("mag", Reg.OUT_X_L_M, self._mag_odr, self._mag_sample, pack, lambda: 32767)
         self.streams = [self.accel, self.mag]
 
+    def bdu(self) -> bool:
+        return bool(self.regs[Reg.CTRL1] & CTRL1_BDU)       # one bit for both sensors
+
     def _accel_odr(self) -> float | None:
         c1 = self.regs[Reg.CTRL1]
         return _AODR_HZ.get(c1 >> 4) if c1 & 0x07 else None

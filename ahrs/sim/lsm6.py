@@ -171,6 +171,9 @@ class SimLsm6(SimChip):
             return Reg.DSO_FIFO_DATA_OUT_TAG
         return reg + 1
 
+    def bdu(self) -> bool:
+        return bool(self.regs[Reg.CTRL3_C] & CTRL3_C_BDU)
+
     def _gyro_odr(self) -> float | None:
         return self._odr.get(self.regs[Reg.CTRL2_G] >> 4)
 

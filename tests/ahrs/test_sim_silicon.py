@@ -131,3 +131,17 @@ def test_the_lsm6_fifo_keeps_every_gyro_sample_through_a_100_ms_stall(version):
 
     assert lost(fifo=True) == 0
     assert lost(fifo=False) >= 9                                # one sample per period of the stall
+
+
+@pytest.mark.parametrize("version", ["v0", "v1", "v2"])
+def test_a_dlx_magnetometer_left_locked_by_a_partial_read_is_released(version):
+    clock = FakeClock(1.0)
+    sim = SimBoard(clock, Still(), version=version)
+    board = open_board(sim.bus, clock)
+    poll_all(clock, board, 0.3)
+    frozen = sim.bus.read(0x1E, 0x03, 2)                  # someone reads two of the six bytes
+    assert sim.bus.read(0x1E, 0x09, 1)[0] & 0x02          # SR_REG_M LOCK
+    clock.advance(0.2)
+    assert sim.bus.read(0x1E, 0x03, 2) == frozen or sim.mag.locked   # no new data placed meanwhile
+    got = poll_all(clock, board, 0.3)
+    assert got["mag"] and board.health["mag"].unlocked >= 1 and not sim.mag.locked
