@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Any
 
 from .bus import I2CBus, SMBus2Bus
 from .clock import Clock
-from .drivers.minimu9 import VERSIONS, MinImu9, open_board
+from .drivers.minimu9 import DEFAULT_PROFILE, VERSIONS, MinImu9, open_board
 
 if TYPE_CHECKING:  # pragma: no cover
     from .sim.board import SimBoard
@@ -40,13 +40,15 @@ def parse_imu_spec(spec: str) -> tuple[str, str | None]:
 
 
 def open_imu(spec: str, clock: Clock, *, version: str | None = None, seed: int = 0, motion=None,
-             errors: Any = None) -> tuple[I2CBus, MinImu9, "SimBoard | None"]:
+             errors: Any = None, profile: str = DEFAULT_PROFILE) -> tuple[I2CBus, MinImu9, "SimBoard | None"]:
     """Open, detect and configure the board named by `spec`; returns (bus, board, sim_board_or_None).
 
     spec: "sim", "sim:v0".."sim:v6", "/dev/i2c-N" or "N". version: force a board version instead
     of detecting it ("v0".."v6"; for a simulator it must match the spec's version if both are
     given). seed, motion, errors: simulator only (truth motion, default the demo loop;
-    ahrs.sim.errors.ErrorModel, default ideal). The simulator runs on `clock`.
+    ahrs.sim.errors.ErrorModel, default ideal). The simulator runs on `clock`. profile: the chips'
+    configuration profile (ahrs.drivers.minimu9 CONFIG_TABLES: "default", or "paper" for the
+    paper's exact bytes).
     Raises ValueError (bad spec or version), BusError (the bus cannot be opened: missing device,
     permission), SensorNotFound (nothing usable answered).
     """
@@ -58,10 +60,10 @@ def open_imu(spec: str, clock: Clock, *, version: str | None = None, seed: int =
         if arg is not None and version is not None and arg != version:
             raise ValueError(f"--imu {spec!r} simulates {arg}, which contradicts version {version!r}")
         sim = SimBoard(clock, motion, errors, seed, version=arg or version or DEFAULT_SIM_VERSION)
-        return sim.bus, open_board(sim.bus, clock, version), sim
+        return sim.bus, open_board(sim.bus, clock, version, profile=profile), sim
     bus = SMBus2Bus(arg)  # type: ignore[arg-type]
     try:
-        board = open_board(bus, clock, version)
+        board = open_board(bus, clock, version, profile=profile)
     except BaseException:
         bus.close()
         raise

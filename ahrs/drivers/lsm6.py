@@ -112,6 +112,7 @@ class Lsm6GyroConfig:
     range_dps: int = 2000        # SPEC §1
     chip: str = "LSM6DS33"
     fifo: bool = True            # continuous-mode gyro FIFO: no sample lost when the reader is late
+    bdu: bool = True             # CTRL3_C BDU: no torn samples
 
     def __post_init__(self):
         _check_chip(self.chip)
@@ -121,7 +122,7 @@ class Lsm6GyroConfig:
     def registers(self) -> list[tuple[Reg, int]]:
         fs = GYRO_FULL_SCALE_BY_CHIP[self.chip][self.range_dps][0]
         odr = ODR_BY_CHIP[self.chip][self.odr_hz]
-        regs = [(Reg.CTRL3_C, CTRL3_C_BDU | CTRL3_C_IF_INC),             # §4; BDU: no torn samples
+        regs = [(Reg.CTRL3_C, (CTRL3_C_BDU if self.bdu else 0) | CTRL3_C_IF_INC),   # §4
                 (Reg.CTRL7_G, 0x00)]                                      # HPF off (§4)
         regs.append((Reg.FIFO_CTRL_MODE, 0x00))                           # bypass: empties the FIFO
         if self.fifo and self.chip == "LSM6DS33":
@@ -141,6 +142,7 @@ class Lsm6AccelConfig:
     odr_hz: float = 416          # nearest to SPEC §1's 400 Hz (417 Hz on the LSM6DSO)
     range_g: int = 2             # SPEC §1
     chip: str = "LSM6DS33"
+    bdu: bool = True             # CTRL3_C BDU (shared with the gyro: give both the same)
 
     def __post_init__(self):
         _check_chip(self.chip)
@@ -149,7 +151,7 @@ class Lsm6AccelConfig:
 
     def registers(self) -> list[tuple[Reg, int]]:
         # BW_XL / LPF2 bits = 0: bandwidth follows the ODR (datasheet).
-        return [(Reg.CTRL3_C, CTRL3_C_BDU | CTRL3_C_IF_INC),
+        return [(Reg.CTRL3_C, (CTRL3_C_BDU if self.bdu else 0) | CTRL3_C_IF_INC),
                 (Reg.CTRL1_XL, ODR_BY_CHIP[self.chip][self.odr_hz] << 4 | ACCEL_FULL_SCALE[self.range_g][0] << 2)]
 
     @property

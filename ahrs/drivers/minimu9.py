@@ -1,10 +1,9 @@
 """MinIMU-9 board detection (v0–v6) and the board object the service reads.
 
 Detection decides by WHO_AM_I values (and the DLH's "H43" ID registers), never by an ACK alone
-(reference/minimu9.md §1.3). Every version is configured to the nearest equivalent of the paper's
-settings (SPEC §1); v1 is byte-exact to the paper (reference §2.3, §3.2) apart from the gyro FIFO
-(issue 3: stream mode so no gyro sample is lost). `VERSION_CONFIGS` is the one place those
-choices live. Must not import `ahrs.sim`, `mavlink` or `params`.
+(reference/minimu9.md §1.3). `CONFIG_TABLES` is the one place the configuration choices live, one
+table of profiles per version: `default` (BDU on, gyro FIFO on) and `paper` (the paper's exact
+bytes on v1, SPEC §1's nearest equivalent elsewhere). Must not import `ahrs.sim`, `mavlink` or `params`.
 """
 from __future__ import annotations
 
@@ -65,25 +64,60 @@ class BoardConfig:
     mag: Any
 
 
+# Configuration profiles, one table per version: profile name -> BoardConfig. `default` is what
+# `open_board` uses unless told otherwise; `paper` keeps the paper's choices (SPEC §1: 100 Hz
+# 2000 dps gyro, 400 Hz ±2 g accelerometer, 220 Hz ±5.6 G magnetometer, "continuous update"
+# BDU=0, no FIFO): on v1 exactly the paper's bytes (reference §2.3, §3.2), elsewhere the nearest
+# equivalent. `default` differs from it only where the silicon demands (issue 16): BDU=1 wherever
+# the chip has it (a burst can otherwise pair bytes of two samples, §8.6) and the gyro FIFO on
+# (no sample lost to a late reader, §3.4). Issue 18 chooses accuracy-driven defaults here.
+_LSM303D_PAPER = lsm303d.Lsm303dConfig(bdu=False)
 _LSM303D = lsm303d.Lsm303dConfig()
-# The nearest equivalent of SPEC §1 on every version. v1 is the paper's; the others use BDU=1
-# (the paper's "continuous update" exists to be exact on v1 only; elsewhere no torn samples).
-VERSION_CONFIGS: dict[str, BoardConfig] = {
-    "v0": BoardConfig(l3g.L3gConfig(100, 2000, bdu=True, chip="L3G4200D"),
-                      lsm303.AccelConfig(400, 2, bdu=True, chip="LSM303DLH"),
-                      lsm303.MagConfig(75, 5.6, chip="LSM303DLH")),          # no 220 Hz on the DLH (§2.3)
-    "v1": BoardConfig(l3g.L3gConfig(100, 2000, bdu=False, chip="L3G4200D"),
-                      lsm303.AccelConfig(400, 2, bdu=False, chip="LSM303DLM"),
-                      lsm303.MagConfig(220, 5.6, chip="LSM303DLM")),
-    "v2": BoardConfig(l3g.L3gConfig(95, 2000, bdu=True, chip="L3GD20"),
-                      lsm303.AccelConfig(400, 2, bdu=True, chip="LSM303DLHC"),
-                      lsm303.MagConfig(220, 5.6, chip="LSM303DLHC")),
-    "v3": BoardConfig(l3g.L3gConfig(100, 2000, bdu=True, chip="L3GD20H"), _LSM303D, _LSM303D),
-    "v5": BoardConfig(lsm6.Lsm6GyroConfig(104, 2000, chip="LSM6DS33"),
-                      lsm6.Lsm6AccelConfig(416, 2, chip="LSM6DS33"), lis3mdl.Lis3mdlConfig()),
-    "v6": BoardConfig(lsm6.Lsm6GyroConfig(104, 2000, chip="LSM6DSO"),
-                      lsm6.Lsm6AccelConfig(417, 2, chip="LSM6DSO"), lis3mdl.Lis3mdlConfig()),
+PROFILES = ("default", "paper")
+DEFAULT_PROFILE = "default"
+CONFIG_TABLES: dict[str, dict[str, BoardConfig]] = {
+    "v0": {"default": BoardConfig(l3g.L3gConfig(100, 2000, bdu=True, chip="L3G4200D"),
+                                  lsm303.AccelConfig(400, 2, bdu=True, chip="LSM303DLH"),
+                                  lsm303.MagConfig(75, 5.6, chip="LSM303DLH")),    # no 220 Hz on the DLH (§2.3)
+           "paper": BoardConfig(l3g.L3gConfig(100, 2000, bdu=False, fifo=False, chip="L3G4200D"),
+                                lsm303.AccelConfig(400, 2, bdu=False, chip="LSM303DLH"),
+                                lsm303.MagConfig(75, 5.6, chip="LSM303DLH"))},
+    "v1": {"default": BoardConfig(l3g.L3gConfig(100, 2000, bdu=True, chip="L3G4200D"),
+                                  lsm303.AccelConfig(400, 2, bdu=True, chip="LSM303DLM"),
+                                  lsm303.MagConfig(220, 5.6, chip="LSM303DLM")),
+           "paper": BoardConfig(l3g.L3gConfig(100, 2000, bdu=False, fifo=False, chip="L3G4200D"),
+                                lsm303.AccelConfig(400, 2, bdu=False, chip="LSM303DLM"),
+                                lsm303.MagConfig(220, 5.6, chip="LSM303DLM"))},
+    "v2": {"default": BoardConfig(l3g.L3gConfig(95, 2000, bdu=True, chip="L3GD20"),
+                                  lsm303.AccelConfig(400, 2, bdu=True, chip="LSM303DLHC"),
+                                  lsm303.MagConfig(220, 5.6, chip="LSM303DLHC")),
+           "paper": BoardConfig(l3g.L3gConfig(95, 2000, bdu=False, fifo=False, chip="L3GD20"),
+                                lsm303.AccelConfig(400, 2, bdu=False, chip="LSM303DLHC"),
+                                lsm303.MagConfig(220, 5.6, chip="LSM303DLHC"))},
+    "v3": {"default": BoardConfig(l3g.L3gConfig(100, 2000, bdu=True, chip="L3GD20H"), _LSM303D, _LSM303D),
+           "paper": BoardConfig(l3g.L3gConfig(100, 2000, bdu=False, fifo=False, chip="L3GD20H"),
+                                _LSM303D_PAPER, _LSM303D_PAPER)},
+    "v5": {"default": BoardConfig(lsm6.Lsm6GyroConfig(104, 2000, chip="LSM6DS33"),
+                                  lsm6.Lsm6AccelConfig(416, 2, chip="LSM6DS33"), lis3mdl.Lis3mdlConfig()),
+           "paper": BoardConfig(lsm6.Lsm6GyroConfig(104, 2000, chip="LSM6DS33", fifo=False, bdu=False),
+                                lsm6.Lsm6AccelConfig(416, 2, chip="LSM6DS33", bdu=False),
+                                lis3mdl.Lis3mdlConfig(bdu=False))},
+    "v6": {"default": BoardConfig(lsm6.Lsm6GyroConfig(104, 2000, chip="LSM6DSO"),
+                                  lsm6.Lsm6AccelConfig(417, 2, chip="LSM6DSO"), lis3mdl.Lis3mdlConfig()),
+           "paper": BoardConfig(lsm6.Lsm6GyroConfig(104, 2000, chip="LSM6DSO", fifo=False, bdu=False),
+                                lsm6.Lsm6AccelConfig(417, 2, chip="LSM6DSO", bdu=False),
+                                lis3mdl.Lis3mdlConfig(bdu=False))},
 }
+VERSION_CONFIGS: dict[str, BoardConfig] = {v: t[DEFAULT_PROFILE] for v, t in CONFIG_TABLES.items()}
+
+
+def board_config(version: str, profile: str = DEFAULT_PROFILE) -> BoardConfig:
+    """The configuration of `profile` ("default" or "paper") for board `version`."""
+    if version not in CONFIG_TABLES:
+        raise ValueError(f"unknown MinIMU-9 version {version!r}; choose one of {', '.join(CONFIG_TABLES)}")
+    if profile not in CONFIG_TABLES[version]:
+        raise ValueError(f"unknown configuration profile {profile!r}; choose one of {', '.join(PROFILES)}")
+    return CONFIG_TABLES[version][profile]
 
 
 @dataclass
@@ -300,9 +334,10 @@ class MinImu9:
 
     SENSORS = ("gyro", "accel", "mag")
 
-    def __init__(self, bus: I2CBus, clock: Clock, info: BoardInfo, config: BoardConfig | None = None):
+    def __init__(self, bus: I2CBus, clock: Clock, info: BoardInfo, config: BoardConfig | None = None,
+                 profile: str = DEFAULT_PROFILE):
         self.bus, self.info, self.clock = bus, info, clock
-        self.config = config or VERSION_CONFIGS[info.version]
+        self.config = config or board_config(info.version, profile)
         self.gyro = _gyro_driver(bus, clock, *info.gyro, self.config.gyro)
         self.accel = _accel_driver(bus, clock, *info.accel, self.config.accel)
         self.mag = _mag_driver(bus, clock, *info.mag, self.config.mag)
@@ -391,8 +426,11 @@ class MinImu9:
 
 
 def open_board(bus: I2CBus, clock: Clock, version: str | None = None,
-               config: BoardConfig | None = None) -> MinImu9:
-    """Detect (or, with `version`, assume) the board on `bus`, configure it and return it."""
-    board = MinImu9(bus, clock, detect(bus, version), config)
+               config: BoardConfig | None = None, profile: str = DEFAULT_PROFILE) -> MinImu9:
+    """Detect (or, with `version`, assume) the board on `bus`, configure it and return it;
+    `config` (a BoardConfig) or `profile` (a CONFIG_TABLES profile name) chooses the bytes."""
+    if profile not in PROFILES:
+        raise ValueError(f"unknown configuration profile {profile!r}; choose one of {', '.join(PROFILES)}")
+    board = MinImu9(bus, clock, detect(bus, version), config, profile)
     board.configure()
     return board

@@ -7,6 +7,7 @@ import signal
 import threading
 
 from ahrs.clock import MonotonicClock
+from ahrs.drivers.minimu9 import DEFAULT_PROFILE, PROFILES
 from ahrs.imu_source import SPEC_HELP, open_imu
 from mavlink.protocol.identity import Profile
 from mavlink.protocol.links import open_link, parse_link
@@ -28,6 +29,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="force the MinIMU-9 version (v0, v1, v2, v3, v5, v6) instead of detecting it by "
                         "WHO_AM_I: each chip must still answer (see `minimu-ahrs probe`)")
     p.add_argument("--seed", type=int, default=0, help="simulator seed (with --imu sim)")
+    p.add_argument("--chips", choices=PROFILES, default=DEFAULT_PROFILE,
+                   help="the chips' configuration: 'default' (block data update on, gyro FIFO on) or "
+                        "'paper' (the paper's exact register bytes on v1: continuous update, no FIFO)")
     p.add_argument("--profile", choices=[p.name.lower() for p in Profile],
                    help="identity (parameter MAV_PROFILE): standalone vehicle at compid 1 (default), "
                         "peripheral beside a flight controller (compid 200, autopilot INVALID), or "
@@ -74,7 +78,7 @@ def run(args: argparse.Namespace) -> int:
     for name, value in identity_overrides(args).items():
         registry.set(name, value)
     specs = [parse_link(text) for text in (args.mavlink or [DEFAULT_LINK])]
-    _, board, _ = open_imu(args.imu, clock, version=args.board, seed=args.seed)
+    _, board, _ = open_imu(args.imu, clock, version=args.board, seed=args.seed, profile=args.chips)
     log.info("board %s on %s: gyro %s, accel %s, mag %s", board.info.version, args.imu,
              board.info.gyro, board.info.accel, board.info.mag)
     links = [open_link(spec, clock) for spec in specs]

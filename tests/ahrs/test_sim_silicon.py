@@ -5,6 +5,8 @@ Real drivers read the simulator through the bus seam; the clock is a FakeClock.
 """
 from __future__ import annotations
 
+import struct
+
 import pytest
 
 from ahrs.clock import FakeClock
@@ -145,3 +147,41 @@ def test_a_dlx_magnetometer_left_locked_by_a_partial_read_is_released(version):
     assert sim.bus.read(0x1E, 0x03, 2) == frozen or sim.mag.locked   # no new data placed meanwhile
     got = poll_all(clock, board, 0.3)
     assert got["mag"] and board.health["mag"].unlocked >= 1 and not sim.mag.locked
+
+
+@pytest.mark.parametrize("version", ["v1", "v3", "v5"])
+def test_bdu_off_tears_samples_and_the_default_profile_never_delivers_one(version):
+    """Random read instants: with the paper's BDU=0 some bursts pair bytes of two samples (the
+    simulator's bus takes time); with the default profile (BDU on) every accelerometer sample
+    the driver delivers is one the chip made."""
+    import random
+    from ahrs.sim.errors import AccelErrors, ErrorModel
+
+    def torn(profile: str) -> tuple[int, int]:
+        rng = random.Random(11)
+        clock = FakeClock(1.0)
+        sim = SimBoard(clock, Still(), ErrorModel(accel=AccelErrors(noise_m_s2=0.5)), version=version)
+        board = open_board(sim.bus, clock, profile=profile)
+        stream = sim.accel.accel
+        made, make = set(), stream.make
+
+        def recording(t_s, faults):
+            data = make(t_s, faults)
+            made.add(data)
+            return data
+        stream.make = recording
+        bad = n = 0
+        for _ in range(1500):
+            clock.advance(rng.uniform(0.0005, 0.004))
+            a = board.read_accel()
+            if a is not None:
+                n += 1
+                bad += struct.pack("<3h", *a.raw) not in made
+        return bad, n
+
+    bad_paper, n_paper = torn("paper")
+    bad_default, n_default = torn("default")
+    assert n_paper > 500 and n_default > 500
+    assert bad_paper > 0, "the simulator tears with BDU off"
+    assert bad_default == 0
+
