@@ -30,6 +30,14 @@ from typing import Callable
 from ..clock import Clock
 
 Counts = tuple[int, int, int]
+# Turn-on (reference/minimu9.md §7): a chip needs time after power-up before it answers sensibly
+# (an L3G4200D driver waits T_POR = 10 ms [spin-core]), and Linux drops the first 2 samples after
+# leaving power-down on every chip here (`bootime = 2` [lx-accel], [lx-gyro], [lx-magn]). Modelled:
+# the first sample comes TURN_ON_S plus one period after the chip is enabled, and the first
+# UNSETTLED_SAMPLES read zero on every axis (a stand-in for "not valid yet", as a chip reads
+# zeros before it is enabled, §8.3).
+TURN_ON_S = 0.010
+UNSETTLED_SAMPLES = 2
 
 
 def clamp_int16(x: float) -> int:
@@ -122,6 +130,8 @@ class SimStream:
     def reset(self) -> None:
         self.t_on_s: float | None = None
         self.odr: float | None = None
+        self.nominal_odr: float | None = None
+        self.since_on = 0
         self.last_k = 0
         self.ready = False
         self.overrun = False
@@ -129,6 +139,9 @@ class SimStream:
 
     def make(self, t_s: float, faults: ChipFaults) -> bytes:
         c = list(self.sample(t_s))
+        if self.since_on < UNSETTLED_SAMPLES:         # still settling after turn-on: not valid
+            c = [0, 0, 0]
+        self.since_on += 1
         if faults.stuck_axis is None:
             self._stuck = None
         else:
@@ -150,14 +163,20 @@ class SimStream:
 
     def refresh(self, now_s: float, faults: ChipFaults, regs: bytearray, rate_factor: float = 1.0) -> None:
         odr = self.odr_hz()
-        if odr is not None:
-            odr *= rate_factor                        # the true rate (SimChip.rate_factor)
+        nominal = odr
         if odr is None:
             self.t_on_s, self.odr = None, None        # powered down: registers keep the last sample
             return
-        if self.t_on_s is None or odr != self.odr:
-            self.t_on_s, self.odr, self.last_k = now_s, odr, 0   # first sample one period later
+        odr *= rate_factor                            # the true rate (SimChip.rate_factor)
+        if self.t_on_s is None or nominal != self.nominal_odr:
+            # leaving power-down (or a new rate): the first sample comes TURN_ON_S plus one
+            # period later, and the first UNSETTLED_SAMPLES are not valid yet
+            self.t_on_s, self.odr, self.nominal_odr, self.last_k = now_s + TURN_ON_S, odr, nominal, 0
+            self.since_on = 0
             return
+        if odr != self.odr:                           # the oscillator moved: same phase, new period
+            self.t_on_s = self.t_on_s + self.last_k / self.odr - self.last_k / odr
+            self.odr = odr
         k = math.floor((now_s - self.t_on_s) * odr + 1e-9)
         new = k - self.last_k
         if new <= 0:

@@ -185,3 +185,20 @@ def test_bdu_off_tears_samples_and_the_default_profile_never_delivers_one(versio
     assert bad_paper > 0, "the simulator tears with BDU off"
     assert bad_default == 0
 
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+def test_no_unsettled_sample_after_turn_on_reaches_the_caller(version):
+    """The chips' first samples after power-up are not valid (the simulator makes them zero);
+    the drivers drop them, after the first configuration and after a silent reset."""
+    from ahrs.sim.errors import ErrorModel, GyroErrors
+    clock = FakeClock(1.0)
+    sim = SimBoard(clock, Still(), ErrorModel(gyro=GyroErrors(bias_rad_s=(0.35, -0.61, 1.17))), version=version)
+    board = open_board(sim.bus, clock)
+    first = poll_all(clock, board, 0.3, dt_s=0.002)
+    sim.faults("gyro").brown_out()
+    again = poll_all(clock, board, 1.5, dt_s=0.002)
+    for got in (first, again):
+        for role in ROLES:
+            assert got[role], role
+            assert all(any(v != 0 for v in s.raw) for s in got[role]), role
