@@ -16,6 +16,7 @@ configuration included).
 from __future__ import annotations
 
 import argparse
+import logging
 import math
 import random
 
@@ -86,6 +87,7 @@ def main() -> None:
     p.add_argument("--error", type=float, default=0.03)
     p.add_argument("--seeds", type=int, default=3)
     a = p.parse_args()
+    logging.disable(logging.CRITICAL)          # the unit's own warnings are the point, not news here
     print(f"{a.seconds:.0f} s per run, {a.seeds} seeds; RMS error in degrees after {REST_S:.0f} s of rest")
     print(f"{'version':8}{'rate error':>11}{'estimate':>10}{'tilt':>8}{'heading':>9}{'lost':>7}{'measured/true Hz':>20}")
     for version in a.versions.split(","):

@@ -23,7 +23,9 @@ def _check(result: dict, target: fuzzgen.Target) -> None:
     assert result["handler_errors"] == []
     assert target.store_valid()
     assert set(result["kinds"]) == set(fuzzgen.KINDS)
-    assert result["max_stream_hz"] <= result["sensor_hz"] + 1e-6, "no request makes a stream outrun the sensor"
+    # the sensor's rate is measured on line (ahrs/drivers/timing.py): a cap set early can differ
+    # from the latest estimate by the estimate's early noise (~0.1 %)
+    assert result["max_stream_hz"] <= result["sensor_hz"] * 1.005, "no request makes a stream outrun the sensor"
 
 
 @pytest.mark.parametrize("seed", [1, 2])
