@@ -114,7 +114,7 @@ class SampleClock:
             return t_read_s, made
         if width <= NARROW * T:                       # pinned: a narrow bracket
             t_mid = t_read_s - width / 2
-            anchor, self._anchor = self._anchor, (t_mid, 0)
+            anchor = self._anchor
             gap = MAX_GAP_MEASURED if self.warmed_up else MAX_GAP_PERIODS
             if anchor is not None and t_mid - anchor[0] <= gap * T:
                 periods = max(1, int(round((t_mid - anchor[0]) / T)))
