@@ -2,6 +2,7 @@
 rate estimate (issue 16 part 3).
 
     python bench/bench_sample_timing.py [--versions v1,v5] [--seconds 180] [--error 0.03] [--seeds 3]
+                                        [--chips default|paper]
 
 The whole unit (drivers, sampler, filter, service loop) runs on the simulated board in fake time
 with a seeded scheduling jitter (a wake-up late by an exponential 0.5 ms on average, one in 50
@@ -9,7 +10,7 @@ late by 20 ms). The board rests 10 s, then turns fast through a looping script (
 roll and pitch ±60° in 1 s). Every chip runs `--error` off nominal (gyro exactly, the others drawn
 within ±3 %), or at nominal; with `estimate` the drivers stamp samples on the measured rate and
 the service polls on it, without it they stamp at the nominal period (the behaviour before
-issue 16). Reported: RMS tilt (roll/pitch) and heading error after the rest, degrees, mean over
+issue 16). `--chips paper` runs the paper's configuration (no gyro FIFO). Reported: RMS tilt (roll/pitch) and heading error after the rest, degrees, mean over
 seeds, and gyro samples lost (made by the chip and never fused, the 2 dropped after
 configuration included).
 """
@@ -51,11 +52,11 @@ def errors_deg(q_est, q_true) -> tuple[float, float]:
     return tilt, heading
 
 
-def run(version: str, error: float, estimate: bool, seconds: float, seed: int) -> dict:
+def run(version: str, error: float, estimate: bool, seconds: float, seed: int, chips: str = "default") -> dict:
     clock = FakeClock(100.0)
     sim = SimBoard(clock, motion=motion(seconds), errors=ErrorModel.noise_only(), seed=seed, version=version,
                    rate_errors={"gyro": error}, rate_tolerance=abs(error))
-    board = open_board(sim.bus, clock)
+    board = open_board(sim.bus, clock, profile=chips)
     board.gyro.timing.estimate = estimate
     service = build_unit(board, clock, [], Registry())
     rng = random.Random(seed)
@@ -86,14 +87,16 @@ def main() -> None:
     p.add_argument("--seconds", type=float, default=180.0)
     p.add_argument("--error", type=float, default=0.03)
     p.add_argument("--seeds", type=int, default=3)
+    p.add_argument("--chips", choices=("default", "paper"), default="default")
     a = p.parse_args()
     logging.disable(logging.CRITICAL)          # the unit's own warnings are the point, not news here
-    print(f"{a.seconds:.0f} s per run, {a.seeds} seeds; RMS error in degrees after {REST_S:.0f} s of rest")
+    print(f"{a.seconds:.0f} s per run, {a.seeds} seeds, chips '{a.chips}'; RMS error in degrees after "
+          f"{REST_S:.0f} s of rest")
     print(f"{'version':8}{'rate error':>11}{'estimate':>10}{'tilt':>8}{'heading':>9}{'lost':>7}{'measured/true Hz':>20}")
     for version in a.versions.split(","):
         for error in (0.0, a.error, -a.error):
             for estimate in (False, True):
-                rs = [run(version, error, estimate, a.seconds, seed) for seed in range(a.seeds)]
+                rs = [run(version, error, estimate, a.seconds, seed, a.chips) for seed in range(a.seeds)]
                 tilt = sum(r["tilt"] for r in rs) / len(rs)
                 head = sum(r["heading"] for r in rs) / len(rs)
                 lost = sum(r["lost"] for r in rs)
