@@ -41,28 +41,55 @@ class Decoder:
     """One per peer stream: turns bytes into messages, dropping garbage and bad CRCs.
 
     It holds no signing key, so pymavlink parses signed frames without judging them; the
-    service's `admit` hook (mavlink/protocol/signing.py) judges each frame (reference §7.2 caveat)."""
+    service's `admit` hook (mavlink/protocol/signing.py) judges each frame (reference §7.2 caveat).
+
+    `push(data)` only queues bytes; `take(n)` decodes at most `n` items (a message or a piece of
+    garbage each), so the service can bound its work per tick (issue 17); `feed` does both."""
 
     def __init__(self):
         self.mav = mavlink2.MAVLink(None)
         self.mav.robust_parsing = True
         self.bad_frames = 0
 
-    def feed(self, data: bytes) -> list[Message]:
-        try:
-            msgs = self.mav.parse_buffer(data) or []
-        except Exception:  # pymavlink raises on some malformed frames even when robust
-            self.bad_frames += 1
-            self.mav.buf = bytearray()
-            self.mav.buf_index = 0
-            return []
-        good = []
-        for msg in msgs:
+    def push(self, data: bytes) -> None:
+        self.mav.buf.extend(data)
+
+    def pending_bytes(self) -> int:
+        return len(self.mav.buf) - self.mav.buf_index
+
+    def take(self, max_items: int) -> tuple[list[Message], int]:
+        """Up to `max_items` items decoded from the queued bytes: (good messages, items used).
+        Fewer when the rest is an incomplete frame (it waits for more bytes)."""
+        good: list[Message] = []
+        items = 0
+        mav = self.mav
+        while items < max_items and len(mav.buf) > mav.buf_index:
+            try:
+                msg = mav.parse_char(b"")
+            except Exception:  # pymavlink raises on some malformed frames even when robust
+                self.bad_frames += 1
+                items += 1
+                self.reset()
+                break
+            if msg is None:
+                break
+            items += 1
             if msg.get_type() == "BAD_DATA":
                 self.bad_frames += 1
             else:
                 good.append(msg)
-        return good
+        return good, items
+
+    def reset(self) -> None:
+        """Forget queued bytes (a half-read frame)."""
+        self.mav.buf = bytearray()
+        self.mav.buf_index = 0
+        self.mav.expected_length = mavlink2.HEADER_LEN_V1 + 2
+
+    def feed(self, data: bytes) -> list[Message]:
+        """Queue `data` and decode everything complete (no bound: tools and tests)."""
+        self.push(data)
+        return self.take(1 << 62)[0]
 
 
 class ProtocolVersionMessage(Message):

@@ -14,16 +14,25 @@ import logging
 import os
 import socket
 import time
-from typing import Any, Hashable
+from typing import Any, Callable, Hashable
 
 log = logging.getLogger(__name__)
 
+Room = Callable[[Hashable], bool]     # receive(room=...): may this peer's bytes be taken now?
+
 DEFAULT_BAUD = 57600
-UDP_PEER_TIMEOUT_S = 30.0         # an udpin peer we have not heard from for this long is dropped
+# Limits against hostile peers (issue 17). They are settings: module constants, copied into each
+# link object at open (`link.max_peers` etc.), so a deployment or a test may change them per link.
+UDP_PEER_TIMEOUT_S = 30.0         # an udpin peer we have not heard a good frame from for this long is dropped
+UDP_MAX_PEERS = 16                # udpin telemetry peers at most; further senders are refused until one expires
+TCP_MAX_CLIENTS = 8               # tcpin connections at most; more are accepted and closed at once
 TCP_MAX_BUFFER_BYTES = 256 * 1024  # a TCP peer that stops reading is dropped past this
-# Datagrams taken per receive() call: under a flood the loop still ticks on time (the rest waits
-# in, or is dropped by, the kernel's buffer), so streams keep their rates (issue 9 "Load").
-MAX_DATAGRAMS_PER_RECEIVE = 64
+TCP_READ_BYTES = 4096             # read per connection per receive() (the service decodes within a budget)
+ACCEPT_PAUSE_S = 1.0              # out of descriptors (EMFILE): stop accepting for this long
+# Datagrams taken per receive() call (each one read, even the ones dropped because their peer's
+# backlog is full): under a flood the loop still ticks on time; the rest waits in, or is dropped
+# by, the kernel's buffer. What is decoded and handled is bounded by the service (service.py).
+MAX_DATAGRAMS_PER_RECEIVE = 256
 SERIAL_REOPEN_FIRST_S = 0.5      # a lost serial port is tried again after this, doubling ...
 SERIAL_REOPEN_MAX_S = 5.0        # ... up to this
 SERIAL_MAX_PENDING_BYTES = 1024    # a serial peer that stops reading: new frames dropped past this
@@ -67,7 +76,13 @@ def parse_link(text: str) -> LinkSpec:
 
 
 class Link:
-    """Base: `fileno()` for the selector, `receive()` -> [(peer, bytes)], `send(data, peer=None)`."""
+    """Base: `filenos()` for the selector, `receive()` -> [(peer, bytes)], `send(data, peer=None)`.
+
+    `receive(limit, room)` takes at most `limit` reads; a peer for which `room(peer)` is False is
+    not read (TCP: the kernel holds the bytes, back-pressure) or its datagram is dropped (UDP).
+    `earn(peer, now_s)`: the service saw a good frame from `peer` (udpin: it becomes or stays a
+    telemetry peer). `expire(now_s)`: peers gone since the last call (quiet udpin peers, closed
+    TCP connections), whose per-peer state the service frees."""
 
     spec: LinkSpec
     bytes_per_s: float | None = None      # a byte budget, for serial links
@@ -77,11 +92,20 @@ class Link:
     def fileno(self) -> int:
         raise NotImplementedError
 
-    def receive(self) -> list[tuple[Hashable, bytes]]:
+    def filenos(self) -> list[int]:
+        return [self.fileno(), *self.extra_filenos()]
+
+    def receive(self, limit: int = MAX_DATAGRAMS_PER_RECEIVE, room: Room | None = None) -> list[tuple[Hashable, bytes]]:
         raise NotImplementedError
 
     def send(self, data: bytes, peer: Hashable | None = None) -> None:
         raise NotImplementedError
+
+    def earn(self, peer: Hashable, now_s: float) -> None:
+        pass
+
+    def expire(self, now_s: float) -> list[Hashable]:
+        return []
 
     def extra_filenos(self) -> list[int]:
         return []
@@ -107,9 +131,9 @@ class UdpOutLink(Link):
     def fileno(self) -> int:
         return self.sock.fileno()
 
-    def receive(self) -> list[tuple[Hashable, bytes]]:
+    def receive(self, limit: int = MAX_DATAGRAMS_PER_RECEIVE, room: Room | None = None) -> list[tuple[Hashable, bytes]]:
         out = []
-        while len(out) < MAX_DATAGRAMS_PER_RECEIVE:
+        for _ in range(limit):
             try:
                 data = self.sock.recv(65535)
             except (BlockingIOError, InterruptedError):
@@ -119,7 +143,8 @@ class UdpOutLink(Link):
             except OSError as err:
                 log.debug("%s: receive failed: %s", self, err)
                 break
-            out.append((self._addr, data))
+            if room is None or room(self._addr):
+                out.append((self._addr, data))
         return out
 
     def send(self, data: bytes, peer: Hashable | None = None) -> None:
@@ -150,9 +175,17 @@ def _bound_socket(spec: LinkSpec, kind: int) -> socket.socket:
 
 
 class UdpInLink(Link):
+    """Answers whoever sends a good frame: `peers` are only senders the service vouched for with
+    `earn` (a valid MAVLink frame; with signing on, on a link not secure, a validly signed one),
+    at most `max_peers`, each dropped `peer_timeout_s` after its last good frame."""
+
     def __init__(self, spec: LinkSpec, clock: Any):
         self.spec, self.clock = spec, clock
         self.peers: dict[Hashable, float] = {}
+        self.max_peers = UDP_MAX_PEERS
+        self.peer_timeout_s = UDP_PEER_TIMEOUT_S
+        self.refused_peers = 0            # good senders turned away because `peers` was full
+        self.dropped = 0                  # datagrams dropped: their sender's backlog was full
         self.sock = _bound_socket(spec, socket.SOCK_DGRAM)
 
     @property
@@ -162,10 +195,9 @@ class UdpInLink(Link):
     def fileno(self) -> int:
         return self.sock.fileno()
 
-    def receive(self) -> list[tuple[Hashable, bytes]]:
+    def receive(self, limit: int = MAX_DATAGRAMS_PER_RECEIVE, room: Room | None = None) -> list[tuple[Hashable, bytes]]:
         out = []
-        now = self.clock.now_s()
-        while len(out) < MAX_DATAGRAMS_PER_RECEIVE:
+        for _ in range(limit):
             try:
                 data, addr = self.sock.recvfrom(65535)
             except (BlockingIOError, InterruptedError):
@@ -173,15 +205,30 @@ class UdpInLink(Link):
             except OSError as err:
                 log.debug("%s: receive failed: %s", self, err)
                 break
-            if addr not in self.peers:
-                log.info("%s: new peer %s:%d", self, *addr)
-            self.peers[addr] = now
+            if room is not None and not room(addr):
+                self.dropped += 1
+                continue
             out.append((addr, data))
-        for addr, seen in list(self.peers.items()):
-            if now - seen > UDP_PEER_TIMEOUT_S:
-                log.info("%s: peer %s:%d went quiet, dropped", self, *addr)
-                del self.peers[addr]
         return out
+
+    def earn(self, peer: Hashable, now_s: float) -> None:
+        if peer in self.peers:
+            self.peers[peer] = now_s
+        elif len(self.peers) < self.max_peers:
+            self.peers[peer] = now_s
+            log.info("%s: new peer %s:%d", self, *peer)  # type: ignore[misc]
+        else:
+            self.refused_peers += 1
+            if self.refused_peers & (self.refused_peers - 1) == 0:      # 1st, 2nd, 4th, 8th ...
+                log.warning("%s: %d peers already (the limit); %d senders refused so far", self,
+                            self.max_peers, self.refused_peers)
+
+    def expire(self, now_s: float) -> list[Hashable]:
+        gone = [a for a, seen in self.peers.items() if now_s - seen > self.peer_timeout_s]
+        for addr in gone:
+            log.info("%s: peer %s:%d went quiet, dropped", self, *addr)  # type: ignore[misc]
+            del self.peers[addr]
+        return gone
 
     def send(self, data: bytes, peer: Hashable | None = None) -> None:
         for addr in ([peer] if peer is not None else list(self.peers)):
@@ -197,10 +244,19 @@ class UdpInLink(Link):
 
 
 class TcpInLink(Link):
+    """A TCP server. Each connection is a peer named by a number never used again (not its file
+    descriptor, which the kernel reuses: a new client must not inherit an old one's state). At
+    most `max_clients` at once; when descriptors run out, accepting pauses for ACCEPT_PAUSE_S."""
+
     def __init__(self, spec: LinkSpec):
         self.spec = spec
         self.conns: dict[int, socket.socket] = {}
         self._pending: dict[int, bytearray] = {}
+        self._closed: list[int] = []
+        self._next_id = 1
+        self.max_clients = TCP_MAX_CLIENTS
+        self.refused_clients = 0
+        self._accept_paused_until = 0.0
         self.sock = _bound_socket(spec, socket.SOCK_STREAM)
 
     @property
@@ -210,48 +266,75 @@ class TcpInLink(Link):
     def fileno(self) -> int:
         return self.sock.fileno()
 
-    def extra_filenos(self) -> list[int]:
-        return list(self.conns)
+    def filenos(self) -> list[int]:
+        listening = [] if time.monotonic() < self._accept_paused_until else [self.sock.fileno()]
+        return listening + self.extra_filenos()
 
-    def _drop(self, fd: int) -> None:
-        conn = self.conns.pop(fd, None)
-        self._pending.pop(fd, None)
+    def extra_filenos(self) -> list[int]:
+        return [c.fileno() for c in self.conns.values()]
+
+    def _drop(self, cid: int) -> None:
+        conn = self.conns.pop(cid, None)
+        self._pending.pop(cid, None)
         if conn is not None:
             conn.close()
+            self._closed.append(cid)
 
-    def receive(self) -> list[tuple[Hashable, bytes]]:
-        while True:
+    def _accept(self) -> None:
+        if time.monotonic() < self._accept_paused_until:
+            return
+        for _ in range(self.max_clients + 1):
             try:
                 conn, addr = self.sock.accept()
             except (BlockingIOError, InterruptedError):
-                break
-            except OSError:
-                break
+                return
+            except OSError as err:           # EMFILE/ENFILE: out of descriptors; try again later
+                self._accept_paused_until = time.monotonic() + ACCEPT_PAUSE_S
+                log.warning("%s: cannot accept a client (%s); not accepting for %.0f s", self,
+                            err.strerror or err, ACCEPT_PAUSE_S)
+                return
+            if len(self.conns) >= self.max_clients:
+                conn.close()
+                self.refused_clients += 1
+                if self.refused_clients & (self.refused_clients - 1) == 0:
+                    log.warning("%s: %d clients already (the limit); %d refused so far", self,
+                                self.max_clients, self.refused_clients)
+                continue
             conn.setblocking(False)
             conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-            self.conns[conn.fileno()] = conn
-            self._pending[conn.fileno()] = bytearray()
+            cid, self._next_id = self._next_id, self._next_id + 1
+            self.conns[cid] = conn
+            self._pending[cid] = bytearray()
             log.info("%s: client %s:%d connected", self, *addr)
+
+    def receive(self, limit: int = MAX_DATAGRAMS_PER_RECEIVE, room: Room | None = None) -> list[tuple[Hashable, bytes]]:
+        self._accept()
         out = []
-        for fd, conn in list(self.conns.items()):
+        for cid, conn in list(self.conns.items())[:limit]:
+            if room is not None and not room(cid):
+                continue                      # its bytes wait in the kernel (back-pressure)
             try:
-                data = conn.recv(65535)
+                data = conn.recv(TCP_READ_BYTES)
             except (BlockingIOError, InterruptedError):
                 continue
             except OSError:
                 data = b""
             if not data:
-                self._drop(fd)
+                self._drop(cid)
                 continue
-            out.append((fd, data))
+            out.append((cid, data))
         return out
 
+    def expire(self, now_s: float) -> list[Hashable]:
+        gone, self._closed = self._closed, []
+        return gone  # type: ignore[return-value]
+
     def send(self, data: bytes, peer: Hashable | None = None) -> None:
-        for fd in ([peer] if peer is not None else list(self.conns)):
-            conn = self.conns.get(fd)  # type: ignore[arg-type]
+        for cid in ([peer] if peer is not None else list(self.conns)):
+            conn = self.conns.get(cid)  # type: ignore[arg-type]
             if conn is None:
                 continue
-            buf = self._pending[fd]  # type: ignore[index]
+            buf = self._pending[cid]  # type: ignore[index]
             buf += data
             try:
                 sent = conn.send(buf)
@@ -259,15 +342,15 @@ class TcpInLink(Link):
             except (BlockingIOError, InterruptedError):
                 pass
             except OSError:
-                self._drop(fd)  # type: ignore[arg-type]
+                self._drop(cid)  # type: ignore[arg-type]
                 continue
             if len(buf) > TCP_MAX_BUFFER_BYTES:
                 log.warning("%s: a client stopped reading; dropped", self)
-                self._drop(fd)  # type: ignore[arg-type]
+                self._drop(cid)  # type: ignore[arg-type]
 
     def close(self) -> None:
-        for fd in list(self.conns):
-            self._drop(fd)
+        for cid in list(self.conns):
+            self._drop(cid)
         self.sock.close()
 
 
@@ -328,11 +411,11 @@ class SerialLink(Link):
     def fileno(self) -> int:
         return self.port.fileno() if self.port is not None else self._idle_r
 
-    def receive(self) -> list[tuple[Hashable, bytes]]:
-        if not self._reopen_due():
+    def receive(self, limit: int = MAX_DATAGRAMS_PER_RECEIVE, room: Room | None = None) -> list[tuple[Hashable, bytes]]:
+        if not self._reopen_due() or (room is not None and not room(self.PEER)):
             return []
         try:
-            data = self.port.read(65535)
+            data = self.port.read(TCP_READ_BYTES)
         except (self._serial.SerialException, OSError) as err:
             self._lost(err)              # a readable port that returns nothing or EIO is gone
             return []

@@ -12,16 +12,35 @@ signature first (constant-time compare), then the replay window, and only a fram
 is good moves a stream's timestamp.
 
 Outgoing: pymavlink packs and signs (`Signing.stamp(mav)` just before each pack), with our own
-timestamp: max(wall clock, last + 1), never below what was persisted.
+timestamp: max(wall clock, last + 1), never below what was persisted, and never past 2^48 - 1
+(pymavlink packs 48 bits: a larger value would wrap to a small one every peer refuses).
 
-Timestamp persistence: the key file holds a bound: no timestamp we sent or accepted is above
-it. Before the live timestamp would pass it, the bound moves PERSIST_STEP ahead (one small atomic
-write every PERSIST_STEP of timestamp time, 10 s). A restart starts sending at bound + 1 and
-refuses every incoming frame at or below the bound, so neither our frames nor captured ones can be
-replayed across a restart, even after a hard kill or a clock that went backwards at boot (a
-Raspberry Pi has no RTC). The price: for up to PERSIST_STEP after a quick restart a peer's signed
-frames are refused until its timestamp passes the bound; peers adopt our (newer) timestamps as
-soon as they hear us [DG-sig], so that is quick.
+What may move our timestamp (issue 17: one signed frame stamped 2^48 - 1 wedged every peer for
+good): only a validly signed frame, and only if it is plausible: a timestamp more than
+FUTURE_WINDOW (two years) beyond max(wall clock, BUILD_TICKS, our timestamp) is refused as
+Sig.FUTURE, in frames and in SETUP_SIGNING alike. BUILD_TICKS stands in for a wall clock that
+was never set (a Raspberry Pi has no RTC and boots in 1970).
+
+Timestamp persistence: the key file holds a bound B: no timestamp we sent or accepted is above
+it. When the live timestamp t would pass B, B is rewritten ahead of t first (one small atomic
+write), by as much as t moved in PERSIST_PERIOD_S at its latest pace, at least CATCHUP_AHEAD and
+at most PERSIST_AHEAD_MAX. t follows the wall clock (100,000 ticks a second), so B is written about
+every PERSIST_PERIOD_S (300 s: at most 288 writes a day, where a 10 s step made 8,640); while t
+runs ahead of the clock it rises one tick per frame, so B moves by CATCHUP_AHEAD and is rewritten
+far less often. A clean stop (`Signing.close`) writes B = t exactly, so a restart starts right
+after the last timestamp used: no drift. After a hard kill the restart starts at B + 1, at most
+PERSIST_AHEAD_MAX ahead of the clock, and only CATCHUP_AHEAD further per kill after that (the
+first write of a run uses CATCHUP_AHEAD), so repeated kills do not push it ahead by minutes each.
+Why that is safe: every timestamp sent or accepted is at most B at every instant (B is written
+before t passes it), so after any restart we start above all of them and refuse every incoming
+frame at or below B: neither our frames nor captured ones can be replayed across a restart, even
+after a hard kill or a clock that went backwards at boot. The price: after a hard kill a peer's
+signed frames are refused until its timestamp passes B; peers adopt our newer timestamps as soon
+as they hear us [DG-sig] (pymavlink does), so that is quick.
+
+A key file whose bound is not a 48-bit number, or is implausibly far ahead (beyond FUTURE_WINDOW
+of a set clock, or within FUTURE_WINDOW of 2^48), is repaired: the key is kept, the bound set to
+the clock, the file rewritten, and an error logged saying so. Never a silent lock-out.
 
 Policy (`accept`, a pure function; reference §7.4 Recommend): with signing on, a link marked
 secure (USB/loopback: physically ours) accepts everything; other links accept a frame only if it
@@ -64,7 +83,11 @@ EPOCH_UNIX_S = 1_420_070_400            # 2015-01-01 00:00:00 UTC
 TICKS_PER_S = 100_000                   # timestamp unit 10 µs
 TIMESTAMP_MAX = (1 << 48) - 1
 NEW_STREAM_WINDOW = 60 * TICKS_PER_S    # a new stream may be at most one minute behind us [DG-sig]
-PERSIST_STEP = 10 * TICKS_PER_S         # the stored bound moves this far ahead of the live timestamp
+PERSIST_PERIOD_S = 300.0                # the stored bound is rewritten about this often (docstring)
+CATCHUP_AHEAD = 1 * TICKS_PER_S         # the smallest step of the stored bound
+PERSIST_AHEAD_MAX = 300 * TICKS_PER_S   # the largest step of the stored bound
+FUTURE_WINDOW = 2 * 366 * 86400 * TICKS_PER_S    # a timestamp further ahead than this is implausible
+BUILD_TICKS = (1_767_225_600 - 1_420_070_400) * TICKS_PER_S   # 2026-01-01: no real clock is earlier
 MAX_STREAMS = 256                       # streams remembered (only validly signed ones get in)
 FILENAME = "signing.json"
 FORMAT = "minimu-ahrs.signing"
@@ -88,6 +111,7 @@ class Sig(enum.Enum):
     BAD = "bad signature"
     REPLAY = "old timestamp"
     STALE = "new stream too old"
+    FUTURE = "timestamp implausibly far ahead"
 
 
 def accept(msg_id: int, sig: Sig, link_secure: bool, signing_on: bool) -> Verdict:
@@ -127,6 +151,7 @@ class KeyFileError(Exception):
 class KeyRecord:
     key: bytes
     timestamp: int = 0
+    bad_bound: str | None = None      # why the stored timestamp could not be used (then 0)
 
 
 class KeyStore:
@@ -205,7 +230,7 @@ def parse(data: bytes, where: object = "<key file>") -> KeyRecord:
     if len(key) != KEY_BYTES:
         raise KeyFileError(f"{where}: the key is not {KEY_BYTES} bytes of hex")
     if isinstance(ts, bool) or not isinstance(ts, int) or not 0 <= ts <= TIMESTAMP_MAX:
-        raise KeyFileError(f"{where}: bad timestamp")
+        return KeyRecord(key, 0, f"its timestamp {ts!r} is not a 48-bit number")
     return KeyRecord(key, ts)
 
 
@@ -243,6 +268,8 @@ class Signing:
         self.counts = {s: 0 for s in Sig}
         self.rejected = 0
         self.persist_errors = 0
+        self.persist_writes = 0
+        self._pace: tuple[float, int] | None = None   # (monotonic s, timestamp) at the last bound write
         if store is not None:
             self._load()
 
@@ -263,16 +290,39 @@ class Signing:
             log.info("signing: off (no key at %s)", self.store)
             return
         self.key = record.key
+        why = record.bad_bound or self._implausible(record.timestamp)
+        if why:
+            now = unix_to_ticks(self.wall_s())
+            log.error("signing: %s: %s; the key is kept and the timestamp bound reset to the clock (%d). "
+                      "Check the clock; ground stations may need their signing restarted", self.store, why, now)
+            record = KeyRecord(record.key, now)
+            self._persist(now)
         self._stored_ts = self.timestamp = self.replay_floor = record.timestamp
         log.info("signing: on, key %s from %s", fingerprint(record.key), self.store)
 
+    def horizon(self) -> int:
+        """The largest timestamp we believe (module docstring: FUTURE_WINDOW)."""
+        base = max(unix_to_ticks(self.wall_s()), BUILD_TICKS, self.timestamp)
+        return min(base + FUTURE_WINDOW, TIMESTAMP_MAX - FUTURE_WINDOW)
+
+    def _implausible(self, ts: int) -> str | None:
+        if ts > TIMESTAMP_MAX - FUTURE_WINDOW:
+            return f"its timestamp {ts} is within two years of the 48-bit end"
+        wall = unix_to_ticks(self.wall_s())
+        if wall >= BUILD_TICKS and ts > wall + FUTURE_WINDOW:
+            return f"its timestamp {ts} is more than two years ahead of the clock"
+        return None
+
     # -- the key ------------------------------------------------------------------------------------
     def set_key(self, key: bytes, initial_timestamp: int = 0) -> None:
-        """Use `key` from now on (persisted if there is a store); an all-zero key disables signing."""
+        """Use `key` from now on (persisted if there is a store); an all-zero key disables signing.
+        ValueError if `initial_timestamp` is implausible (beyond `horizon()`): nothing changes."""
         if len(key) != KEY_BYTES:
             raise ValueError(f"a signing key is {KEY_BYTES} bytes")
+        if not 0 <= int(initial_timestamp) <= self.horizon():
+            raise ValueError(f"initial timestamp {initial_timestamp} is implausible (beyond {self.horizon()})")
         self.streams.clear()
-        self.timestamp = max(self.timestamp, min(int(initial_timestamp), TIMESTAMP_MAX))
+        self.timestamp = max(self.timestamp, int(initial_timestamp))
         if not any(key):
             self.key, self.broken = None, None
             if self.store is not None:
@@ -280,8 +330,14 @@ class Signing:
             log.warning("signing: disabled")
             return
         self.key, self.broken = bytes(key), None
-        self._persist(max(unix_to_ticks(self.wall_s()), self.timestamp) + PERSIST_STEP)
+        self._pace = None
+        self._persist(min(TIMESTAMP_MAX, max(unix_to_ticks(self.wall_s()), self.timestamp) + CATCHUP_AHEAD))
         log.warning("signing: key %s in force", fingerprint(self.key))
+
+    def close(self) -> None:
+        """A clean stop: store the last timestamp used as the bound (no drift at the next start)."""
+        if self.key is not None and self.timestamp < self._stored_ts:
+            self._persist(self.timestamp)
 
     def _persist(self, ts: int) -> None:
         if self.store is None or self.key is None:
@@ -290,20 +346,29 @@ class Signing:
         try:
             self.store.save(KeyRecord(self.key, ts))
             self._stored_ts = ts
+            self.persist_writes += 1
         except OSError as err:
             self.persist_errors += 1
             log.error("signing: cannot save the timestamp to %s: %s", self.store, err)
 
     # -- outgoing -------------------------------------------------------------------------------
     def next_timestamp(self) -> int:
-        """The timestamp for the next frame we sign: max(wall clock, last + 1), persisted bound kept."""
-        self.timestamp = max(unix_to_ticks(self.wall_s()), self.timestamp + 1)
+        """The timestamp for the next frame we sign: max(wall clock, last + 1), persisted bound
+        kept; it stops at 2^48 - 1 rather than wrap (unreachable: horizon() keeps us far below)."""
+        self.timestamp = min(TIMESTAMP_MAX, max(unix_to_ticks(self.wall_s()), self.timestamp + 1))
         self._keep_bound()
         return self.timestamp
 
     def _keep_bound(self) -> None:
-        if self.timestamp > self._stored_ts:
-            self._persist(min(TIMESTAMP_MAX, self.timestamp + PERSIST_STEP))
+        if self.timestamp <= self._stored_ts:
+            return
+        now_s = time.monotonic()
+        ahead = CATCHUP_AHEAD
+        if self._pace is not None and now_s > self._pace[0]:
+            pace = (self.timestamp - self._pace[1]) / (now_s - self._pace[0])     # ticks per second
+            ahead = int(min(PERSIST_AHEAD_MAX, max(CATCHUP_AHEAD, pace * PERSIST_PERIOD_S)))
+        self._pace = (now_s, self.timestamp)
+        self._persist(min(TIMESTAMP_MAX, self.timestamp + ahead))
 
     def stamp(self, mav) -> None:
         """Prepare pymavlink's MAVLink object `mav` to sign the next pack() with our key and
@@ -336,6 +401,8 @@ class Signing:
                 return self._count(Sig.REPLAY)
         elif ts + NEW_STREAM_WINDOW < self.timestamp:
             return self._count(Sig.STALE)
+        if ts > self.horizon():
+            return self._count(Sig.FUTURE)
         if last is None and len(self.streams) >= MAX_STREAMS:
             self.streams.pop(min(self.streams, key=self.streams.__getitem__))
         self.streams[key] = ts
@@ -350,11 +417,16 @@ class Signing:
 
     def verdict(self, msg, link_secure: bool) -> Verdict:
         """Check `msg`'s frame and apply the policy."""
+        return self.judge(msg, link_secure)[0]
+
+    def judge(self, msg, link_secure: bool) -> tuple[Verdict, bool]:
+        """(the policy's verdict, whether the sender earns telemetry): with signing on, on a link
+        not secure, only a validly signed frame earns it (issue 17: no reflector for spoofers)."""
         sig = self.check(msg.get_msgbuf())
         v = accept(msg.get_msgId(), sig, link_secure, self.on)
         if v is Verdict.REJECT:
             self.rejected += 1
-        return v
+        return v, sig is Sig.VALID or link_secure or not self.on
 
 
 # -- the service side --------------------------------------------------------------------------------
@@ -366,13 +438,16 @@ def install(service, signing: Signing) -> None:
     service.signing = signing
     service.encoder.signer = signing
 
-    def admit(state, peer, msg) -> bool:
-        verdict = signing.verdict(msg, bool(getattr(state.link, "secure", False)))
+    def admit(state, peer, msg) -> tuple[bool, bool]:
+        verdict, earns = signing.judge(msg, bool(getattr(state.link, "secure", False)))
         if verdict is Verdict.REJECT:
             log.debug("signing: dropped %s from %s on %s", msg.get_type(), peer, state.link)
-        return verdict is Verdict.ACCEPT
+        return verdict is Verdict.ACCEPT, earns
 
     service.admit = admit
+    on_close = getattr(service, "on_close", None)
+    if on_close is not None:
+        on_close.append(signing.close)
 
     def on_setup_signing(inbound) -> None:
         m = inbound.msg
@@ -383,6 +458,11 @@ def install(service, signing: Signing) -> None:
             return                                         # never act on a broadcast key
         key = bytes(m.secret_key)[:KEY_BYTES].ljust(KEY_BYTES, b"\0")
         # Say so before switching (reference §7.4: QGC #14250), unsigned or with the old key.
+        if not 0 <= int(m.initial_timestamp) <= signing.horizon():
+            log.error("signing: SETUP_SIGNING refused: initial timestamp %d is implausible", m.initial_timestamp)
+            service.reply(inbound, M.MAVLink_statustext_message(
+                M.MAV_SEVERITY_ERROR, b"SETUP_SIGNING refused: timestamp implausible", 0, 0))
+            return
         text = ("signing disabled" if not any(key) else f"signing key {fingerprint(key)} set")
         service.reply(inbound, M.MAVLink_statustext_message(M.MAV_SEVERITY_NOTICE, text.encode(), 0, 0))
         signing.set_key(key, int(m.initial_timestamp))

@@ -102,7 +102,7 @@ class RecordLink(Link):
     def fileno(self) -> int:
         return self._r
 
-    def receive(self) -> list[tuple[Hashable, bytes]]:
+    def receive(self, limit: int = 0, room=None) -> list[tuple[Hashable, bytes]]:
         return []
 
     def send(self, data: bytes, peer: Hashable | None = None) -> None:

@@ -20,10 +20,21 @@ The API other modules use (installed from `unit.build_unit` through `install(ser
   service.reply(inbound, msg), service.broadcast(msg)
   service.sent_listeners.append(fn(SentEvent))     instrumentation (bench/bench_service.py)
   service.add_periodic(fn(now_s) -> next_s | None) work paced from the loop (param_protocol.py)
-  service.admit = fn(state, peer, msg) -> bool    a gate before handlers (signing.py), None = all
+  service.admit = fn(state, peer, msg) -> (handle, earns_peer)   a gate judging every decoded
+                                                  frame (signing.py); None = all handled, all earn
+
+Inbound work has a budget (issue 17 "a loop with a budget"). Links are read into per-peer queues
+(a peer whose queue holds PEER_BACKLOG_BYTES is not read: TCP leaves the bytes in the kernel, UDP
+drops the datagram); then frames are decoded and handled round-robin over links, and over the
+peers of each link, FRAMES_PER_TURN at a time, at most INBOUND_FRAMES_PER_PASS frames and
+INBOUND_FRACTION of a sample period per pass of the loop. What is left waits for the next pass,
+which comes right after the next tick. So a flood costs its sender its own backlog, never another
+link's ATTITUDE or another peer's replies. Per-peer state is bounded (MAX_DECODERS per link, the
+least recently heard goes) and freed when a peer expires or its TCP connection closes.
 """
 from __future__ import annotations
 
+from collections import OrderedDict
 from dataclasses import dataclass
 import logging
 import selectors
@@ -36,7 +47,8 @@ from mavlink.protocol import budget, telemetry
 from mavlink.protocol.codec import Decoder, Encoder, M, Message
 from mavlink.protocol.commands import CommandRequest, Commands
 from mavlink.protocol.identity import Identity, identity_from_params
-from mavlink.protocol.links import Link
+from mavlink.protocol.links import MAX_DATAGRAMS_PER_RECEIVE, UDP_PEER_TIMEOUT_S, Link
+from mavlink.protocol.ratelimit import Limiter, suffix
 from mavlink.protocol.statustext import StatusTextOutbox
 from mavlink.protocol.streams import Streams
 from mavlink.unit.health import Health
@@ -59,6 +71,13 @@ POLL_LEAD = 0.985                 # after a sample: next poll this fraction of a
 POLL_RETRY = 0.03                 # after an empty poll: retry this fraction of a period later
 POLL_RETRIES = 3                  # empty polls in a row before falling back to the period grid
 HEALTH_PERIOD_S = 0.1
+# The inbound budget (module docstring). Settings: a Service copies them into attributes.
+INBOUND_FRAMES_PER_PASS = 64      # frames (or pieces of garbage) decoded and handled per loop pass
+INBOUND_FRACTION = 0.3            # of a sample period: time for inbound work per loop pass
+FRAMES_PER_TURN = 4               # one peer's turn in the round robin
+PEER_BACKLOG_BYTES = 8192         # undecoded bytes queued per peer (one datagram more is always taken)
+MAX_DECODERS = 64                 # senders with decoder state per link; the least recently heard goes
+DECODER_IDLE_S = UDP_PEER_TIMEOUT_S   # a sender unheard for this long loses its decoder state
 
 
 @dataclass(frozen=True)
@@ -85,6 +104,7 @@ class LinkState:
     `requested_hz` holds what parameters and clients asked for; `explicit` the names set by
     SET_MESSAGE_INTERVAL, which REQUEST_DATA_STREAM and parameter changes leave alone
     (reference/mavlink.md §3.2 Recommend); `streams` runs the rates after the byte budget.
+    `decoders` is least recently heard first; `ready` the peers with queued bytes, in turn order.
     """
 
     def __init__(self, link: Link, streams: Streams, requested_hz: dict[str, float]):
@@ -93,14 +113,40 @@ class LinkState:
         self.requested_hz = dict(requested_hz)
         self.explicit: set[str] = set()
         self.effective_hz: dict[str, float] = {}
-        self.decoders: dict[Hashable, Decoder] = {}
+        self.decoders: OrderedDict[Hashable, Decoder] = OrderedDict()
+        self.ready: OrderedDict[Hashable, None] = OrderedDict()
+        self.heard_s: dict[Hashable, float] = {}
         self.clamped = False
+        self.max_decoders = MAX_DECODERS
+        self.freed_bad_frames = 0         # bad frames counted by decoders since freed
+        self.evicted = 0                  # decoders freed because the table was full
 
     def decoder(self, peer: Hashable) -> Decoder:
         d = self.decoders.get(peer)
         if d is None:
+            while len(self.decoders) >= self.max_decoders:
+                old, _ = next(iter(self.decoders.items()))
+                self.free(old)
+                self.evicted += 1
             d = self.decoders[peer] = Decoder()
+        else:
+            self.decoders.move_to_end(peer)
         return d
+
+    def free(self, peer: Hashable) -> None:
+        """Forget a peer's decoder state (it expired, its connection closed, or room was needed)."""
+        d = self.decoders.pop(peer, None)
+        if d is not None:
+            self.freed_bad_frames += d.bad_frames
+        self.ready.pop(peer, None)
+        self.heard_s.pop(peer, None)
+
+    def room(self, peer: Hashable) -> bool:
+        d = self.decoders.get(peer)
+        return d is None or d.pending_bytes() < PEER_BACKLOG_BYTES
+
+    def bad_frames(self) -> int:
+        return self.freed_bad_frames + sum(d.bad_frames for d in self.decoders.values())
 
 
 class Service:
@@ -119,7 +165,14 @@ class Service:
         self.sent: dict[str, int] = {}
         self.sent_listeners: list[Callable[[SentEvent], None]] = []
         self._periodic: list[Callable[[float], float | None]] = []
-        self.admit: Callable[[LinkState, Hashable, Message], bool] | None = None
+        self.on_close: list[Callable[[], None]] = []    # run by close(), before the links close
+        self.admit: Callable[[LinkState, Hashable, Message], tuple[bool, bool]] | None = None
+        self.inbound_frames_per_pass = INBOUND_FRAMES_PER_PASS
+        self.inbound_fraction = INBOUND_FRACTION
+        self.limiter = Limiter(clock.now_s)   # log lines and STATUSTEXTs hostile input can cause
+        self.inbound_stats = {"passes": 0, "items": 0, "max_items": 0, "max_s": 0.0}
+        self._rr = 0                          # the link whose turn comes first in the next pass
+        self._next_expiry_s = self.t_boot_s
         self.builders: dict[str, Callable[[], Message | None]] = {
             "HEARTBEAT": self._heartbeat, "ATTITUDE": self._attitude,
             "ATTITUDE_QUATERNION": self._attitude_quaternion, "VFR_HUD": self._vfr_hud,
@@ -147,9 +200,17 @@ class Service:
         """See commands.py: `handler(CommandRequest) -> MAV_RESULT | None`."""
         self.commands.register(command, handler, cancel)
 
-    def send_statustext(self, text: str, severity: int = M.MAV_SEVERITY_INFO) -> None:
-        """Queue a STATUSTEXT for every link (≤ 10 Hz, chunked; statustext.py). Also logged."""
-        log.log(_LOG_LEVEL.get(severity, logging.INFO), "statustext: %s", text)
+    def send_statustext(self, text: str, severity: int = M.MAV_SEVERITY_INFO, limit_key: str | None = None) -> None:
+        """Queue a STATUSTEXT for every link (≤ 10 Hz, chunked; statustext.py). Also logged.
+        With `limit_key` (texts a peer's input causes: refusals), texts of that key are rate
+        limited (ratelimit.py), log line and STATUSTEXT alike."""
+        held = 0
+        if limit_key is not None:
+            allowed = self.limiter.allow(("statustext", limit_key))
+            if allowed is None:
+                return
+            held = allowed
+        log.log(_LOG_LEVEL.get(severity, logging.INFO), "statustext: %s%s", text, suffix(held))
         self.statustext.post(severity, text)
 
     # -- links ---------------------------------------------------------------------------------
@@ -264,7 +325,7 @@ class Service:
                                  latest.gyro.temperature_c if latest.gyro else None)
 
     def _sys_status(self):
-        errors = sum(d.bad_frames for s in self.links for d in s.decoders.values())
+        errors = sum(s.bad_frames() for s in self.links)
         return telemetry.sys_status(set(self.health.present), set(self.health.enabled),
                                     set(self.health.healthy), self._load_permille, errors)
 
@@ -341,16 +402,92 @@ class Service:
         return ts in (0, self.identity.sysid) and tc in (0, self.identity.compid)
 
     def receive(self, state: LinkState, peer: Hashable, data: bytes) -> None:
-        for msg in state.decoder(peer).feed(data):
-            handler = self.handlers.get(msg.get_type())
-            if handler is None or not self.addressed_to_us(msg):
-                continue
-            if self.admit is not None and not self.admit(state, peer, msg):
-                continue
-            try:
-                handler(Inbound(state.link, peer, msg))
-            except Exception:  # bad input never ends the service (MAVProxy #733)
-                log.exception("handling %s from %s failed", msg.get_type(), state.link)
+        """Queue `data` from `peer` and handle all of it now, with no budget (tests, tools)."""
+        self.queue(state, peer, data)
+        while peer in state.ready:
+            self._turn(state, peer, 1 << 30)
+
+    def queue(self, state: LinkState, peer: Hashable, data: bytes) -> None:
+        """Queue bytes from `peer` for decoding within the budget (`work_inbound`)."""
+        if not data:
+            return
+        state.decoder(peer).push(data)
+        state.heard_s[peer] = self.clock.now_s()
+        state.ready[peer] = None
+
+    def backlog(self) -> bool:
+        return any(s.ready for s in self.links)
+
+    def _turn(self, state: LinkState, peer: Hashable, max_items: int) -> int:
+        """Decode and handle up to `max_items` from one peer; returns the items used."""
+        d = state.decoders.get(peer)
+        if d is None:
+            state.ready.pop(peer, None)
+            return 0
+        msgs, items = d.take(max_items)
+        if items < max_items or not d.pending_bytes():
+            state.ready.pop(peer, None)           # drained, or only an incomplete frame left
+        else:
+            state.ready.move_to_end(peer)         # more to do: to the back of the queue
+        for msg in msgs:
+            self._handle(state, peer, msg)
+        return max(items, 1)
+
+    def work_inbound(self) -> int:
+        """One pass of budgeted inbound work (module docstring); returns the items used."""
+        t0 = self.clock.now_s()
+        end = t0 + self.inbound_fraction * self.sampler.period_s
+        budget = self.inbound_frames_per_pass
+        used = 0
+        n = len(self.links)
+        start, self._rr = self._rr, (self._rr + 1) % max(n, 1)
+        while used < budget:
+            progress = False
+            for k in range(n):
+                state = self.links[(start + k) % n]
+                if not state.ready:
+                    continue
+                peer = next(iter(state.ready))
+                used += self._turn(state, peer, min(FRAMES_PER_TURN, budget - used))
+                progress = True
+                if used >= budget or self.clock.now_s() >= end:
+                    break
+            if not progress or self.clock.now_s() >= end:
+                break
+        st = self.inbound_stats
+        st["passes"] += 1
+        st["items"] += used
+        st["max_items"] = max(st["max_items"], used)
+        st["max_s"] = max(st["max_s"], self.clock.now_s() - t0)
+        return used
+
+    def _handle(self, state: LinkState, peer: Hashable, msg: Message) -> None:
+        if self.admit is None:
+            handle, earns = True, True
+        else:
+            handle, earns = self.admit(state, peer, msg)
+        if earns and hasattr(state.link, "earn"):          # duck-typed links (tests) may not
+            state.link.earn(peer, self.clock.now_s())
+        if not handle:
+            return
+        handler = self.handlers.get(msg.get_type())
+        if handler is None or not self.addressed_to_us(msg):
+            return
+        try:
+            handler(Inbound(state.link, peer, msg))
+        except Exception:  # bad input never ends the service (MAVProxy #733)
+            held = self.limiter.allow("handler-failed")
+            if held is not None:
+                log.exception("handling %s from %s failed%s", msg.get_type(), state.link, suffix(held))
+
+    def _expire(self, now_s: float) -> None:
+        """Drop quiet udpin peers and closed TCP connections, and free idle decoder state."""
+        for state in self.links:
+            for peer in (state.link.expire(now_s) if hasattr(state.link, "expire") else []):
+                state.free(peer)
+            for peer in [p for p, t in state.heard_s.items() if now_s - t > DECODER_IDLE_S]:
+                if peer not in state.ready:
+                    state.free(peer)
 
     def _on_command_long(self, inbound: Inbound) -> None:
         m = inbound.msg
@@ -389,6 +526,9 @@ class Service:
             self._next_health_s = now + HEALTH_PERIOD_S
             self._update_health(now)
             self._update_load(now)
+        if now >= self._next_expiry_s:
+            self._next_expiry_s = now + 1.0
+            self._expire(now)
         self._send_due(now, fresh)
         for msg in self.statustext.due(now):
             self.broadcast(msg)
@@ -404,12 +544,20 @@ class Service:
             self._load_window = (now_s, self._busy_s)
 
     def poll_links(self, timeout_s: float, selector: selectors.BaseSelector) -> None:
-        for key, _ in selector.select(timeout_s):
+        """Wait for input until `timeout_s` (not at all while a backlog waits), read every ready
+        link within its limits, then do one budgeted pass of inbound work."""
+        ready = selector.select(0.0 if self.backlog() else timeout_s)
+        t0 = self.clock.now_s()
+        seen: set[int] = set()
+        for key, _ in ready:
             state: LinkState = key.data
-            t0 = self.clock.now_s()
-            for peer, data in state.link.receive():
-                self.receive(state, peer, data)
-            self._busy_s += self.clock.now_s() - t0
+            if id(state) in seen:
+                continue                          # a TCP link: one receive() reads every client
+            seen.add(id(state))
+            for peer, data in state.link.receive(MAX_DATAGRAMS_PER_RECEIVE, state.room):
+                self.queue(state, peer, data)
+        self.work_inbound()
+        self._busy_s += self.clock.now_s() - t0
 
     def run(self, stop: threading.Event | None = None) -> None:
         """Serve until `stop` is set (or KeyboardInterrupt)."""
@@ -435,7 +583,7 @@ class Service:
 
     def _sync_selector(self, selector: selectors.BaseSelector, registered: dict[int, LinkState]) -> None:
         """Register exactly the links' current descriptors (they change: TCP clients, reopened ports)."""
-        wanted = {fd: s for s in self.links for fd in [s.link.fileno(), *s.link.extra_filenos()]}
+        wanted = {fd: s for s in self.links for fd in s.link.filenos()}
         for fd in [fd for fd, s in registered.items() if wanted.get(fd) is not s]:
             selector.unregister(fd)
             del registered[fd]
@@ -445,6 +593,12 @@ class Service:
                 registered[fd] = s
 
     def close(self) -> None:
+        for fn in self.on_close:
+            try:
+                fn()
+            except Exception:  # noqa: BLE001 - closing goes on whatever one part says
+                log.exception("closing")
+        self.on_close.clear()
         for state in self.links:
             state.link.close()
 

@@ -279,11 +279,11 @@ def test_replay_after_a_restart_is_refused(tmp_path):
         peer.send(frame)
         read = M.MAVLink_param_request_read_message(1, 1, b"MAG_DECL", -1)
         peer.send(signer.unsigned_frame(read))            # refused too: no answer expected
-        f, m = peer.wait_for(lambda m: m.get_type() == "HEARTBEAT")   # udpin learnt us: the unit talks
-        assert signer.verify(f, KEY)[0] and signer.verify(f, KEY)[2] > before
-        # a fresh frame after the stored bound is accepted
+        # a fresh frame after the stored bound is accepted (and earns us the telemetry: issue 17)
         fresh = service.signing.replay_floor + 1
         assert _barrier(peer, KEY, fresh).param_value == 0.0
+        f, m = peer.wait_for(lambda m: m.get_type() == "HEARTBEAT")
+        assert signer.verify(f, KEY)[0] and signer.verify(f, KEY)[2] > before
         assert service.registry.get("MAG_DECL") == 0.0
         peer.close()
 
