@@ -8,9 +8,12 @@
 - PARAM_REQUEST_READ: by name when `param_index` is −1, else by index (§5.1); answered at once
   with the real index (§5.3 Recommend, §8.5), unknown ones with STATUSTEXT + PARAM_ERROR.
 - PARAM_SET: decoded by params/encoding.py, validated by the table (type, integer, range, finite),
-  and always answered with a broadcast PARAM_VALUE holding the value now in force — the old one on
-  a reject — plus a STATUSTEXT saying why, and PARAM_ERROR (MAVLink 2, §5.1). Unknown names get
-  STATUSTEXT + PARAM_ERROR (there is no value to send). Nothing stored changes on a reject.
+  and always answered with a PARAM_VALUE holding the value now in force: broadcast when it
+  changed; on a reject the old one, to the requester only, with one PARAM_ERROR (MAVLink 2, §5.1)
+  and a STATUSTEXT saying why. Unknown names get PARAM_ERROR + STATUSTEXT (there is no value to
+  send). Nothing stored changes on a reject. Refusals are cheap (issue 17): their STATUSTEXTs and
+  log lines are rate limited (mavlink/protocol/ratelimit.py), so a flood of bad sets costs one
+  reply pair each and is not amplified to every link.
 - Every change, for any reason (a set, a calibration result, a reset, a reload), is broadcast as
   PARAM_VALUE (§5.3 "Change notification").
 - MAV_CMD_PREFLIGHT_STORAGE (§5.5): p1 0 reload from the file, 1 save now, 2 and 4 reset all to
@@ -34,7 +37,8 @@ log = logging.getLogger(__name__)
 PARAM_FRACTION = 0.3            # of a budgeted link's bytes/s for a list download (§5.3, [AP-par])
 PARAM_VALUE_BYTES = 37          # MAVLink 2 maximum, unsigned (§2.8)
 BURST_S = 0.05                  # a budgeted link may send this much time's worth at once
-UNPACED_PER_TICK = 32           # UDP/TCP: PARAM_VALUEs per service tick
+UNPACED_PER_TICK = 32           # UDP/TCP: PARAM_VALUEs per service tick, all downloads together
+MAX_DOWNLOADS = 8               # list downloads at once; a new peer's replaces the oldest (issue 17)
 INDEX_BY_NAME = -1              # PARAM_REQUEST_READ param_index meaning "use param_id" (§5.1)
 PARAM_ERROR_TYPE_MISMATCH = 7   # MAV_PARAM_ERROR (§5.1); newer than pymavlink 2.4.50's constants
 
@@ -82,6 +86,10 @@ class ParamProtocol:
     def _tell(self, text: str, severity: int = M.MAV_SEVERITY_WARNING) -> None:
         self.service.send_statustext(text, severity)
 
+    def _refuse(self, text: str) -> None:
+        """A STATUSTEXT about a peer's bad request: rate limited (issue 17)."""
+        self.service.send_statustext(text, M.MAV_SEVERITY_WARNING, limit_key="param-refused")
+
     def _on_commit(self, changed) -> None:
         for spec in changed:
             self.service.broadcast(self.value_message(self.registry.index(spec.name)))
@@ -95,6 +103,8 @@ class ParamProtocol:
         now = self.service.clock.now_s()
         download = self.downloads.get(key)
         if download is None:
+            while len(self.downloads) >= MAX_DOWNLOADS:
+                self.downloads.pop(next(iter(self.downloads)))
             download = self.downloads[key] = Download(state, inbound.peer, t_s=now)
             download.tokens = self._burst_bytes(state)
         download.pending = OrderedDict((i, None) for i in range(len(self.registry)))
@@ -112,13 +122,15 @@ class ParamProtocol:
     def pump(self, now_s: float) -> float | None:
         """Send what the pacing allows now; returns when to be called again (None: idle)."""
         next_s: float | None = None
+        unpaced = sum(1 for d in self.downloads.values() if d.pending and self._rate(d.state) is None)
+        share = max(1, UNPACED_PER_TICK // max(1, unpaced))      # the per-tick total is shared
         for key, d in list(self.downloads.items()):
             if not d.pending:
                 del self.downloads[key]
                 continue
             rate = self._rate(d.state)
             if rate is None:
-                allowed = UNPACED_PER_TICK
+                allowed = share
             else:
                 d.tokens = min(self._burst_bytes(d.state), d.tokens + (now_s - d.t_s) * rate)
                 d.t_s = now_s
@@ -146,8 +158,8 @@ class ParamProtocol:
         try:
             index = self._lookup(name, m.param_index)
         except UnknownParam:
-            self._tell(f"No parameter {name}" if m.param_index == INDEX_BY_NAME else
-                       f"No parameter at index {m.param_index}")
+            self._refuse(f"No parameter {name}" if m.param_index == INDEX_BY_NAME else
+                         f"No parameter at index {m.param_index}")
             self._error(inbound, name, m.param_index, M.MAV_PARAM_ERROR_DOES_NOT_EXIST)
             return
         self.service.reply(inbound, self.value_message(index))
@@ -157,7 +169,7 @@ class ParamProtocol:
         m = inbound.msg
         name = _name(m.param_id)
         if name not in self.registry:
-            self._tell(f"No parameter named {name}")
+            self._refuse(f"No parameter named {name}")
             self._error(inbound, name, INDEX_BY_NAME, M.MAV_PARAM_ERROR_DOES_NOT_EXIST)
             return
         spec, index = self.registry.spec(name), self.registry.index(name)
@@ -167,10 +179,10 @@ class ParamProtocol:
             held = self.registry.set(name, value)
         except ParamError as err:
             # Always answer with the value in force (§5.3), and say why (clients.md §0.5).
-            self._tell(str(err))                  # short: one STATUSTEXT chunk (<= 50 bytes)
+            self._refuse(str(err))                # short: one STATUSTEXT chunk (<= 50 bytes)
             code = M.MAV_PARAM_ERROR_VALUE_OUT_OF_RANGE if isinstance(err, ParamOutOfRange) else PARAM_ERROR_TYPE_MISMATCH
             self._error(inbound, name, index, code)
-            self.service.broadcast(self.value_message(index))
+            self.service.reply(inbound, self.value_message(index))     # nothing changed: no broadcast
             return
         if held == before:                        # no change, so no change broadcast: answer anyway
             self.service.broadcast(self.value_message(index))

@@ -9,8 +9,8 @@ from __future__ import annotations
 
 from typing import Callable, Hashable
 
-BURST = 5
-PERIOD_S = 10.0
+BURST = 10
+PERIOD_S = 1.0
 MAX_KEYS = 64
 
 

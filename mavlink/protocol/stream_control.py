@@ -94,7 +94,8 @@ class StreamControl:
         min_us = self.service.sampler.period_s * 1e6
         if interval_us < min_us - 1:
             self.service.send_statustext(f"{name}: {interval_us:.0f} us is faster than the "
-                                         f"{min_us:.0f} us sensor period", M.MAV_SEVERITY_WARNING)
+                                         f"{min_us:.0f} us sensor period", M.MAV_SEVERITY_WARNING,
+                                         limit_key="interval-refused")
             return M.MAV_RESULT_DENIED
         self.service.set_rate(state, name, 1e6 / interval_us, explicit=True)
         return M.MAV_RESULT_ACCEPTED
