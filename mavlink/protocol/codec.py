@@ -50,6 +50,7 @@ class Decoder:
         self.mav = mavlink2.MAVLink(None)
         self.mav.robust_parsing = True
         self.bad_frames = 0
+        self.unknown = 0
 
     def push(self, data: bytes) -> None:
         self.mav.buf.extend(data)
@@ -76,6 +77,8 @@ class Decoder:
             items += 1
             if msg.get_type() == "BAD_DATA":
                 self.bad_frames += 1
+            elif isinstance(msg, mavlink2.MAVLink_unknown):
+                self.unknown += 1             # an id we have no CRC_EXTRA for: unverifiable, dropped
             else:
                 good.append(msg)
         return good, items

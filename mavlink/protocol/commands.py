@@ -10,7 +10,12 @@ Registering a command (done in an `install(service)` function):
     service.register_command(M.MAV_CMD_..., handle)
 
 `request.params` are param1..param7 with NaN (and a COMMAND_INT's unused x/y) as None: MAVSDK sends
-NaN for "not set" [SDK-cs]. A handler may raise; that is logged and answered FAILED.
+NaN for "not set" [SDK-cs]. ±inf in any param is DENIED before a handler runs. A handler reads an
+integer (an id, an index, a mask) with `request.int_param(i, lo, hi)`, which raises BadParam for a
+value that is not a whole number in [lo, hi]: answered DENIED, before the value is used (issue 17:
+an id outside uint16 once reached struct.pack). A handler may raise anything else; that is logged
+(rate limited) and answered FAILED, unless it already sent the final ACK: exactly one final
+COMMAND_ACK per command, whatever its parameters.
 
 Long-running work: return `M.MAV_RESULT_IN_PROGRESS` (an ACK with `progress` 0 goes out), keep the
 `request`, call `request.progress(pct)` now and then (at most 1 Hz, like ArduPilot [AP-cmn]) and
@@ -35,8 +40,13 @@ from mavlink.protocol.codec import M
 
 log = logging.getLogger(__name__)
 DUPLICATE_WINDOW_S = 1.0
+FAILURE_LOGS_PER_S = 1.0       # handler failures logged (with traceback) at most this often
 LAST_ACK_MAX = 1024            # remembered ACKs (for resends) at most
 PROGRESS_UNKNOWN = 255
+
+
+class BadParam(ValueError):
+    """A command parameter out of its range (answered DENIED)."""
 
 
 @dataclass
@@ -56,6 +66,15 @@ class CommandRequest:
         """param`i` (1-based), or `default` when not set."""
         v = self.params[i - 1]
         return default if v is None else v
+
+    def int_param(self, i: int, lo: int, hi: int, default: int | None = None) -> int | None:
+        """param`i` as an int in [lo, hi], `default` when not set; BadParam (DENIED) otherwise."""
+        v = self.params[i - 1]
+        if v is None:
+            return default
+        if not (math.isfinite(v) and v == int(v) and lo <= v <= hi):
+            raise BadParam(f"param{i} = {v!r} is not a whole number in [{lo}, {hi}]")
+        return int(v)
 
     def ack(self, result: int, progress: int = 0) -> None:
         self._send_ack(self, result, progress)
@@ -91,6 +110,8 @@ class Commands:
         self.cancellers: dict[int, Callable[[CommandRequest], None]] = {}
         self.running: dict[tuple[int, int, int], CommandRequest] = {}     # (cmd, sys, comp)
         self._last_ack: dict[tuple[int, int, int], tuple[float, int, int]] = {}
+        self._next_failure_log_s = float("-inf")
+        self.failures = 0
 
     def register(self, command: int, handler: Handler,
                  cancel: Callable[[CommandRequest], None] | None = None) -> None:
@@ -143,9 +164,18 @@ class Commands:
             return
         try:
             result = handler(req)
+        except BadParam as err:
+            log.debug("command %d from %s denied: %s", command, requester, err)
+            result = M.MAV_RESULT_DENIED
         except Exception:  # bad input never ends the service (MAVProxy #733)
-            log.exception("command %d from %s failed", command, requester)
+            self.failures += 1
+            now = self._clock.now_s()
+            if now >= self._next_failure_log_s:
+                self._next_failure_log_s = now + 1.0 / FAILURE_LOGS_PER_S
+                log.exception("command %d from %s failed (%d failures so far)", command, requester, self.failures)
             result = M.MAV_RESULT_FAILED
+        if req.finished or self.running.get(key) is req:
+            return                                          # its final ACK is out (or will be)
         if result is None:
             return
         if result == M.MAV_RESULT_IN_PROGRESS:

@@ -18,7 +18,7 @@ from typing import Any, Callable, Hashable
 
 log = logging.getLogger(__name__)
 
-Room = Callable[[Hashable], bool]     # receive(room=...): may this peer's bytes be taken now?
+Room = Callable[[Hashable, int], bool]    # receive(room=...): may `peer` hand us `n` bytes now? (0: unknown yet)
 
 DEFAULT_BAUD = 57600
 # Limits against hostile peers (issue 17). They are settings: module constants, copied into each
@@ -78,8 +78,9 @@ def parse_link(text: str) -> LinkSpec:
 class Link:
     """Base: `filenos()` for the selector, `receive()` -> [(peer, bytes)], `send(data, peer=None)`.
 
-    `receive(limit, room)` takes at most `limit` reads; a peer for which `room(peer)` is False is
-    not read (TCP: the kernel holds the bytes, back-pressure) or its datagram is dropped (UDP).
+    `receive(limit, room)` takes at most `limit` reads; a peer for which `room(peer, n)` is False
+    is not read (TCP: the kernel holds the bytes, back-pressure) or its datagram of n bytes is
+    dropped (UDP).
     `earn(peer, now_s)`: the service saw a good frame from `peer` (udpin: it becomes or stays a
     telemetry peer). `expire(now_s)`: peers gone since the last call (quiet udpin peers, closed
     TCP connections), whose per-peer state the service frees."""
@@ -143,7 +144,7 @@ class UdpOutLink(Link):
             except OSError as err:
                 log.debug("%s: receive failed: %s", self, err)
                 break
-            if room is None or room(self._addr):
+            if room is None or room(self._addr, len(data)):
                 out.append((self._addr, data))
         return out
 
@@ -205,7 +206,7 @@ class UdpInLink(Link):
             except OSError as err:
                 log.debug("%s: receive failed: %s", self, err)
                 break
-            if room is not None and not room(addr):
+            if room is not None and not room(addr, len(data)):
                 self.dropped += 1
                 continue
             out.append((addr, data))
@@ -311,7 +312,7 @@ class TcpInLink(Link):
         self._accept()
         out = []
         for cid, conn in list(self.conns.items())[:limit]:
-            if room is not None and not room(cid):
+            if room is not None and not room(cid, 0):
                 continue                      # its bytes wait in the kernel (back-pressure)
             try:
                 data = conn.recv(TCP_READ_BYTES)
@@ -412,7 +413,7 @@ class SerialLink(Link):
         return self.port.fileno() if self.port is not None else self._idle_r
 
     def receive(self, limit: int = MAX_DATAGRAMS_PER_RECEIVE, room: Room | None = None) -> list[tuple[Hashable, bytes]]:
-        if not self._reopen_due() or (room is not None and not room(self.PEER)):
+        if not self._reopen_due() or (room is not None and not room(self.PEER, 0)):
             return []
         try:
             data = self.port.read(TCP_READ_BYTES)

@@ -254,11 +254,13 @@ def frame_signature_fields(frame: bytes) -> tuple[int, int, int, int] | None:
 class Signing:
     """The unit's signing state: the key (or none, or unusable), the timestamp, the streams seen.
 
-    `wall_s` is the wall clock (Unix seconds, for the timestamp); the store may be None (memory
+    `wall_s` is the wall clock (Unix seconds, for the timestamp), `mono_s` a monotonic one (the pace
+of the bound writes); the store may be None (memory
     only, tests). Thread use: one service loop owns it (STYLE §4.8)."""
 
-    def __init__(self, store: KeyStore | None, wall_s: Callable[[], float] = time.time, link_id: int = 0):
-        self.store, self.wall_s, self.link_id = store, wall_s, link_id
+    def __init__(self, store: KeyStore | None, wall_s: Callable[[], float] = time.time, link_id: int = 0,
+                 mono_s: Callable[[], float] = time.monotonic):
+        self.store, self.wall_s, self.link_id, self.mono_s = store, wall_s, link_id, mono_s
         self.key: bytes | None = None
         self.broken: str | None = None            # why the key file is unusable (fail closed)
         self.timestamp = 0                        # the last timestamp we used or adopted
@@ -362,7 +364,7 @@ class Signing:
     def _keep_bound(self) -> None:
         if self.timestamp <= self._stored_ts:
             return
-        now_s = time.monotonic()
+        now_s = self.mono_s()
         ahead = CATCHUP_AHEAD
         if self._pace is not None and now_s > self._pace[0]:
             pace = (self.timestamp - self._pace[1]) / (now_s - self._pace[0])     # ticks per second

@@ -22,6 +22,8 @@ from mavlink.protocol.codec import M
 from mavlink.protocol.commands import CommandRequest
 
 MAX_INTERVAL_US = 60_000_000
+MSG_ID_MAX = 0xFFFFFF                  # message ids are 24 bits (MAVLink 2)
+INTERVAL_ID_MAX = 0xFFFF               # MESSAGE_INTERVAL.message_id is a uint16
 MESSAGE_INTERVAL_ID = M.MAVLINK_MSG_ID_MESSAGE_INTERVAL     # 244
 ONE_SHOT = frozenset({"AUTOPILOT_VERSION", "PROTOCOL_VERSION"})
 EXTRA_IDS = {300: "PROTOCOL_VERSION"}                        # not in pymavlink's dialects
@@ -75,8 +77,8 @@ class StreamControl:
 
     # -- commands --------------------------------------------------------------------------------
     def set_message_interval(self, req: CommandRequest) -> int:
-        msg_id, interval = req.param(1), req.param(2, 0.0)
-        name = message_name(int(msg_id)) if msg_id is not None else None
+        msg_id, interval = req.int_param(1, 0, MSG_ID_MAX), req.param(2, 0.0)
+        name = message_name(msg_id) if msg_id is not None else None
         if not self.streamable(name) or req.param(3, 0.0) != 0:
             return M.MAV_RESULT_DENIED
         state = self._state(req)
@@ -108,17 +110,14 @@ class StreamControl:
             msg_id, self.interval_us(self._state(req), name))
 
     def get_message_interval(self, req: CommandRequest) -> None:
-        p1 = req.param(1)
-        result, msg = self._interval_reply(req, int(p1) if p1 is not None else None)
+        result, msg = self._interval_reply(req, req.int_param(1, 0, INTERVAL_ID_MAX))
         req.finish(result)
         self.service.reply(req.inbound, msg)
 
     def request_message(self, req: CommandRequest) -> None:
-        p1 = req.param(1)
-        msg_id = int(p1) if p1 is not None else -1
+        msg_id = req.int_param(1, 0, MSG_ID_MAX, default=-1)
         if msg_id == MESSAGE_INTERVAL_ID:
-            p2 = req.param(2)
-            result, msg = self._interval_reply(req, int(p2) if p2 is not None else None)
+            result, msg = self._interval_reply(req, req.int_param(2, 0, INTERVAL_ID_MAX))
         else:
             name = message_name(msg_id) if msg_id >= 0 else None
             msg = self.service.build(name) if name else None

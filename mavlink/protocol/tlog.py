@@ -3,6 +3,11 @@
 The format is MAVProxy's: each frame is preceded by its arrival time, 8 bytes big-endian, in µs
 since the UNIX epoch. pymavlink (`mavlogdump.py`, MAVExplorer) reads it as it is.
 
+Signatures are stripped (`strip_signature`): the MAVLink signing guidance is that a log should not
+keep them (a log holds no key, so they prove nothing to its reader, and a log handed around must not
+be a source of frames to replay). The signed flag is cleared and the CRC, which covers it,
+recomputed, so the logged frame is the same message, unsigned.
+
 What a recording holds (one file, in the order things happened):
 - PARAM_VALUE for every parameter, at the start: the settings the estimate was made with;
 - one HIGHRES_IMU per sensor sample read (sample-per-message): `time_usec` is the sample's own
@@ -46,6 +51,26 @@ class TlogError(ValueError):
 
 
 # -- writing ---------------------------------------------------------------------------------------
+def strip_signature(frame: bytes) -> bytes:
+    """A signed MAVLink 2 frame without its 13-byte signature block (flag cleared, CRC redone);
+    any other frame unchanged."""
+    if len(frame) < 12 or frame[0] != 0xFD or not frame[2] & 0x01 or len(frame) != 10 + frame[1] + 2 + 13:
+        return frame
+    msgid = frame[7] | frame[8] << 8 | frame[9] << 16
+    cls = M.mavlink_map.get(msgid)
+    crc_extra = cls.crc_extra if cls is not None else EXTRA_CRCS.get(msgid)
+    if crc_extra is None:
+        return frame                     # an id we cannot re-check: leave it as sent
+    body = bytearray(frame[:10 + frame[1]])
+    body[2] &= ~0x01
+    crc = M.x25crc(bytes(body[1:]))
+    crc.accumulate(bytes([crc_extra]))
+    return bytes(body) + struct.pack("<H", crc.crc)
+
+
+EXTRA_CRCS = {300: 217}                  # PROTOCOL_VERSION (codec.ProtocolVersionMessage)
+
+
 class TlogWriter:
     """Appends timestamped frames to a binary file; flushes about once a second."""
 
@@ -56,6 +81,7 @@ class TlogWriter:
         self.bytes = 0
 
     def write(self, frame: bytes) -> None:
+        frame = strip_signature(frame)
         now = self.wall_clock_s()
         self.f.write(STAMP.pack(int(now * 1e6)) + frame)
         self.frames += 1

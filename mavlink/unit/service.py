@@ -141,9 +141,19 @@ class LinkState:
         self.ready.pop(peer, None)
         self.heard_s.pop(peer, None)
 
-    def room(self, peer: Hashable) -> bool:
-        d = self.decoders.get(peer)
-        return d is None or d.pending_bytes() < PEER_BACKLOG_BYTES
+    def room(self) -> Callable[[Hashable, int], bool]:
+        """For one receive() call: may `peer` add `n` more bytes? (PEER_BACKLOG_BYTES, counting
+        what this call already took; one datagram is always taken from a peer with none queued)."""
+        taken: dict[Hashable, int] = {}
+
+        def ok(peer: Hashable, n: int) -> bool:
+            d = self.decoders.get(peer)
+            queued = (d.pending_bytes() if d is not None else 0) + taken.get(peer, 0)
+            if queued and queued + n > PEER_BACKLOG_BYTES:
+                return False
+            taken[peer] = taken.get(peer, 0) + n
+            return True
+        return ok
 
     def bad_frames(self) -> int:
         return self.freed_bad_frames + sum(d.bad_frames for d in self.decoders.values())
@@ -554,7 +564,7 @@ class Service:
             if id(state) in seen:
                 continue                          # a TCP link: one receive() reads every client
             seen.add(id(state))
-            for peer, data in state.link.receive(MAX_DATAGRAMS_PER_RECEIVE, state.room):
+            for peer, data in state.link.receive(MAX_DATAGRAMS_PER_RECEIVE, state.room()):
                 self.queue(state, peer, data)
         self.work_inbound()
         self._busy_s += self.clock.now_s() - t0
