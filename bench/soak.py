@@ -4,6 +4,9 @@ that memory and CPU stay flat, and the ATTITUDE rate holds.
     python bench/soak.py --seconds 120            # real time, a subprocess unit
     python bench/soak.py --sim-hours 2            # simulated time (FakeClock), faults and hostile
                                                   # input mixed in; memory: RSS and live objects
+    python bench/soak.py --hostile                # 10,000 distinct UDP peers, then 10,000 TCP
+                                                  # connects with the unit's descriptors nearly
+                                                  # exhausted: memory and descriptors before/after
 
 Real mode load: two ground stations watching ATTITUDE (one sends PARAM_REQUEST_LIST every 5 s), and
 a third station sending PARAM_REQUEST_READ/commands at ~200 Hz. RSS (VmRSS) and CPU (utime+stime
@@ -168,6 +171,90 @@ def simulated(args) -> int:
     return 0 if ok else 1
 
 
+def _fds(pid: int) -> int:
+    return len(os.listdir(f"/proc/{pid}/fd"))
+
+
+def hostile(args) -> int:
+    """Many distinct peers and TCP connections against a unit in its own process (issue 17):
+    memory and descriptors before and after, and whether a station still gets its ATTITUDE and
+    replies. The unit's descriptor limit is set a few above what it holds at start, so the TCP
+    phase runs it out of descriptors (if it holds on to connections at all)."""
+    import resource
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    from load import Station, free_port  # noqa: E402 - bench/load.py
+
+    root = os.path.abspath(args.root)
+    pa, pc = free_port(), free_port(socket.SOCK_STREAM)
+    env = dict(os.environ, PYTHONPATH=root, MAVLINK20="1")
+    proc = subprocess.Popen([sys.executable, "-m", "mavlink", "--no-config", "serve", "--imu", "sim",
+                             "--mavlink", f"udpin:127.0.0.1:{pa}", "--mavlink", f"tcpin:127.0.0.1:{pc}",
+                             "--state-dir", "none"], cwd=root, env=env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    hb = M.MAVLink_heartbeat_message(6, 8, 0, 0, 0, 3).pack(M.MAVLink(None, srcSystem=254, srcComponent=190))
+    rows = []
+
+    def probe(label: str) -> None:
+        st = Station(pa, None)
+        st.hello(10.0)
+        st.run(args.probe_s, skip_index=-1)
+        st.sock.close()
+        alive = proc.poll() is None
+        rows.append((label, _rss_kib(proc.pid) if alive else 0, _fds(proc.pid) if alive else 0,
+                     st.attitude_hz(), st.answered / st.asked if st.asked else 0.0, alive))
+        print(f"{label:28s} RSS {rows[-1][1]:7d} KiB  fds {rows[-1][2]:4d}  ATTITUDE {rows[-1][3]:5.2f} Hz  "
+              f"replies {100 * rows[-1][4]:3.0f} %  alive {alive}", flush=True)
+
+    try:
+        probe("start")
+        base_fds = rows[-1][2]
+        limit = base_fds + 6
+        resource.prlimit(proc.pid, resource.RLIMIT_NOFILE, (limit, limit))
+        print(f"unit descriptor limit set to {limit} ({base_fds} open)")
+        t0 = time.monotonic()
+        for i in range(args.peers):                     # distinct (address, port) senders
+            s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+            s.bind((f"127.{1 + i // 60000 % 250}.{i // 250 % 240 + 1}.{i % 250 + 1}", 0))
+            s.sendto(hb + b"\xfd\x40\x00", ("127.0.0.1", pa))   # a good frame, then half a frame
+            s.close()
+        print(f"{args.peers} UDP peers in {time.monotonic() - t0:.1f} s")
+        probe(f"after {args.peers} peers")
+        if args.expire_s:
+            time.sleep(args.expire_s)                   # the peers' timeout passes
+            probe(f"{args.expire_s:.0f} s later")
+        t0, refused, held = time.monotonic(), 0, []
+        for i in range(args.tcp):
+            try:
+                c = socket.create_connection(("127.0.0.1", pc), timeout=2.0)
+            except OSError:
+                refused += 1
+                continue
+            try:
+                c.sendall(b"\xfd\x30\x00\x00")          # half a frame
+            except OSError:
+                pass
+            held.append(c)
+            if len(held) >= args.hold:                  # up to --hold open at once
+                for c in held:
+                    c.close()
+                held = []
+        for c in held:
+            c.close()
+        print(f"{args.tcp} TCP connects in {time.monotonic() - t0:.1f} s ({refused} failed at connect)")
+        time.sleep(1.5)                                 # closed connections noticed, decoders freed
+        probe(f"after {args.tcp} TCP connects")
+    finally:
+        proc.terminate()
+        try:
+            proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+    start, peers_row = rows[0], rows[1]
+    print(f"memory per {args.peers} peers: {peers_row[1] - start[1]:+d} KiB; descriptors after {args.tcp} "
+          f"TCP connects: {rows[-1][2]} (at start {start[2]})")
+    return 0 if all(r[5] for r in rows) else 1
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--seconds", type=float, default=120.0, help="real-time run length (default 120)")
@@ -175,7 +262,17 @@ def main(argv=None) -> int:
     p.add_argument("--every", type=float, default=5.0, help="sampling period, s")
     p.add_argument("--sim-hours", type=float, default=0.0, help="instead: this many simulated hours (FakeClock)")
     p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--hostile", action="store_true",
+                   help="instead: many distinct UDP peers and TCP connects (issue 17); memory and descriptors")
+    p.add_argument("--peers", type=int, default=10_000, help="--hostile: distinct UDP senders")
+    p.add_argument("--tcp", type=int, default=10_000, help="--hostile: TCP connects")
+    p.add_argument("--hold", type=int, default=50, help="--hostile: TCP connections held open at once")
+    p.add_argument("--expire-s", type=float, default=32.0, help="--hostile: wait this long after the peers")
+    p.add_argument("--probe-s", type=float, default=3.0, help="--hostile: the station listens this long")
+    p.add_argument("--root", default=ROOT, help="--hostile: the checkout whose unit is served")
     args = p.parse_args(argv)
+    if args.hostile:
+        return hostile(args)
     return simulated(args) if args.sim_hours else real(args)
 
 
