@@ -178,8 +178,9 @@ def _fds(pid: int) -> int:
 def hostile(args) -> int:
     """Many distinct peers and TCP connections against a unit in its own process (issue 17):
     memory and descriptors before and after, and whether a station still gets its ATTITUDE and
-    replies. The unit's descriptor limit is set a few above what it holds at start, so the TCP
-    phase runs it out of descriptors (if it holds on to connections at all)."""
+    replies. The unit's descriptor limit is set 24 above what it holds at start for the 10,000
+    connects (a leak runs it out), then 6 above, with --hold connections opened at once: more than
+    it has descriptors for."""
     import resource
     sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
     from load import Station, free_port  # noqa: E402 - bench/load.py
@@ -208,7 +209,7 @@ def hostile(args) -> int:
     try:
         probe("start")
         base_fds = rows[-1][2]
-        limit = base_fds + 6
+        limit = base_fds + 24
         resource.prlimit(proc.pid, resource.RLIMIT_NOFILE, (limit, limit))
         print(f"unit descriptor limit set to {limit} ({base_fds} open)")
         t0 = time.monotonic()
@@ -217,32 +218,61 @@ def hostile(args) -> int:
             s.bind((f"127.{1 + i // 60000 % 250}.{i // 250 % 240 + 1}.{i % 250 + 1}", 0))
             s.sendto(hb + b"\xfd\x40\x00", ("127.0.0.1", pa))   # a good frame, then half a frame
             s.close()
+            if i % 20 == 19:
+                time.sleep(0.01)                        # paced: the kernel queue must not drop them
         print(f"{args.peers} UDP peers in {time.monotonic() - t0:.1f} s")
         probe(f"after {args.peers} peers")
         if args.expire_s:
             time.sleep(args.expire_s)                   # the peers' timeout passes
             probe(f"{args.expire_s:.0f} s later")
-        t0, refused, held = time.monotonic(), 0, []
-        for i in range(args.tcp):
+        t0, failed, left = time.monotonic(), [0], [args.tcp]
+        lock = threading.Lock()
+
+        def connector():                                # connect, half a frame, close; repeat
+            while True:
+                with lock:
+                    if left[0] <= 0:
+                        return
+                    left[0] -= 1
+                try:
+                    c = socket.create_connection(("127.0.0.1", pc), timeout=2.0)
+                    c.sendall(b"\xfd\x30\x00\x00")
+                    c.close()
+                except OSError:
+                    with lock:
+                        failed[0] += 1
+        # several at once: a connect now and then waits a second for a SYN resent (seen on main's
+        # code and this one alike, not with a bare accept loop); in parallel those waits overlap
+        workers = [threading.Thread(target=connector, daemon=True) for _ in range(12)]
+        for w in workers:
+            w.start()
+        for w in workers:
+            w.join()
+        print(f"{args.tcp} TCP connects in {time.monotonic() - t0:.1f} s ({failed[0]} failed), 12 at a time")
+        time.sleep(1.5)                                 # closed connections noticed, state freed
+        probe(f"after {args.tcp} TCP connects")
+        limit = base_fds + 6
+        resource.prlimit(proc.pid, resource.RLIMIT_NOFILE, (limit, limit))
+        print(f"unit descriptor limit set to {limit}")
+        held = []                                       # more at once than descriptors allow
+        for i in range(args.hold):
             try:
-                c = socket.create_connection(("127.0.0.1", pc), timeout=2.0)
-            except OSError:
-                refused += 1
-                continue
-            try:
-                c.sendall(b"\xfd\x30\x00\x00")          # half a frame
+                held.append(socket.create_connection(("127.0.0.1", pc), timeout=0.5))
             except OSError:
                 pass
-            held.append(c)
-            if len(held) >= args.hold:                  # up to --hold open at once
-                for c in held:
-                    c.close()
-                held = []
+        probe(f"{len(held)} TCP connections held")
         for c in held:
             c.close()
-        print(f"{args.tcp} TCP connects in {time.monotonic() - t0:.1f} s ({refused} failed at connect)")
-        time.sleep(1.5)                                 # closed connections noticed, decoders freed
-        probe(f"after {args.tcp} TCP connects")
+        time.sleep(2.5)                                 # the accept pause (if any) has passed
+        c = socket.create_connection(("127.0.0.1", pc), timeout=5.0)
+        c.settimeout(5.0)
+        try:
+            back = len(c.recv(65536)) > 0               # telemetry flows to a new client again
+        except OSError:
+            back = False
+        c.close()
+        time.sleep(1.5)
+        probe("after, a new client " + ("served" if back else "NOT served"))
     finally:
         proc.terminate()
         try:
@@ -251,7 +281,7 @@ def hostile(args) -> int:
             proc.kill()
     start, peers_row = rows[0], rows[1]
     print(f"memory per {args.peers} peers: {peers_row[1] - start[1]:+d} KiB; descriptors after {args.tcp} "
-          f"TCP connects: {rows[-1][2]} (at start {start[2]})")
+          f"TCP connects: {rows[3 if args.expire_s else 2][2]}, at the end {rows[-1][2]} (at start {start[2]})")
     return 0 if all(r[5] for r in rows) else 1
 
 
@@ -266,7 +296,7 @@ def main(argv=None) -> int:
                    help="instead: many distinct UDP peers and TCP connects (issue 17); memory and descriptors")
     p.add_argument("--peers", type=int, default=10_000, help="--hostile: distinct UDP senders")
     p.add_argument("--tcp", type=int, default=10_000, help="--hostile: TCP connects")
-    p.add_argument("--hold", type=int, default=50, help="--hostile: TCP connections held open at once")
+    p.add_argument("--hold", type=int, default=40, help="--hostile: TCP connections then held open at once")
     p.add_argument("--expire-s", type=float, default=32.0, help="--hostile: wait this long after the peers")
     p.add_argument("--probe-s", type=float, default=3.0, help="--hostile: the station listens this long")
     p.add_argument("--root", default=ROOT, help="--hostile: the checkout whose unit is served")

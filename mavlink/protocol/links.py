@@ -24,9 +24,12 @@ DEFAULT_BAUD = 57600
 # Limits against hostile peers (issue 17). They are settings: module constants, copied into each
 # link object at open (`link.max_peers` etc.), so a deployment or a test may change them per link.
 UDP_PEER_TIMEOUT_S = 30.0         # an udpin peer we have not heard a good frame from for this long is dropped
-UDP_MAX_PEERS = 16                # udpin telemetry peers at most; further senders are refused until one expires
+UDP_MAX_PEERS = 16                # udpin telemetry peers at most; then a new sender takes the place of ...
+UDP_PEER_GRACE_S = 5.0            # ... the least recently heard peer, if that one is quiet this long, else is refused
 TCP_MAX_CLIENTS = 8               # tcpin connections at most; more are accepted and closed at once
 TCP_MAX_BUFFER_BYTES = 256 * 1024  # a TCP peer that stops reading is dropped past this
+TCP_LISTEN_BACKLOG = 64           # connections the kernel completes before we accept them (a full queue
+                                  # drops SYNs: the client then waits a second to try again)
 TCP_READ_BYTES = 4096             # read per connection per receive() (the service decodes within a budget)
 ACCEPT_PAUSE_S = 1.0              # out of descriptors (EMFILE): stop accepting for this long
 # Datagrams taken per receive() call (each one read, even the ones dropped because their peer's
@@ -167,7 +170,7 @@ def _bound_socket(spec: LinkSpec, kind: int) -> socket.socket:
         sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         sock.bind((spec.host, spec.port))
         if kind == socket.SOCK_STREAM:
-            sock.listen(8)
+            sock.listen(TCP_LISTEN_BACKLOG)
         sock.setblocking(False)
     except OSError as err:
         sock.close()
@@ -178,7 +181,10 @@ def _bound_socket(spec: LinkSpec, kind: int) -> socket.socket:
 class UdpInLink(Link):
     """Answers whoever sends a good frame: `peers` are only senders the service vouched for with
     `earn` (a valid MAVLink frame; with signing on, on a link not secure, a validly signed one),
-    at most `max_peers`, each dropped `peer_timeout_s` after its last good frame."""
+    at most `max_peers`, each dropped `peer_timeout_s` after its last good frame. When the table
+    is full, a new sender replaces the least recently heard peer only if that one has been quiet
+    for UDP_PEER_GRACE_S: peers that keep talking are never pushed out by a crowd of new ones
+    (without signing, who is a "peer" rests on source addresses, which can be spoofed)."""
 
     def __init__(self, spec: LinkSpec, clock: Any):
         self.spec, self.clock = spec, clock
@@ -186,6 +192,7 @@ class UdpInLink(Link):
         self.max_peers = UDP_MAX_PEERS
         self.peer_timeout_s = UDP_PEER_TIMEOUT_S
         self.refused_peers = 0            # good senders turned away because `peers` was full
+        self.replaced_peers = 0           # quiet peers whose place a new sender took
         self.dropped = 0                  # datagrams dropped: their sender's backlog was full
         self.sock = _bound_socket(spec, socket.SOCK_DGRAM)
 
@@ -215,7 +222,7 @@ class UdpInLink(Link):
     def earn(self, peer: Hashable, now_s: float) -> None:
         if peer in self.peers:
             self.peers[peer] = now_s
-        elif len(self.peers) < self.max_peers:
+        elif len(self.peers) < self.max_peers or self._make_room(now_s):
             self.peers[peer] = now_s
             log.info("%s: new peer %s:%d", self, *peer)  # type: ignore[misc]
         else:
@@ -223,6 +230,16 @@ class UdpInLink(Link):
             if self.refused_peers & (self.refused_peers - 1) == 0:      # 1st, 2nd, 4th, 8th ...
                 log.warning("%s: %d peers already (the limit); %d senders refused so far", self,
                             self.max_peers, self.refused_peers)
+
+    def _make_room(self, now_s: float) -> bool:
+        """Drop the least recently heard peer if it has been quiet for UDP_PEER_GRACE_S: a ground
+        station sends a heartbeat every second, so it keeps its place; a one-off sender does not."""
+        addr, seen = min(self.peers.items(), key=lambda kv: kv[1])
+        if now_s - seen <= UDP_PEER_GRACE_S:
+            return False
+        del self.peers[addr]
+        self.replaced_peers += 1
+        return True
 
     def expire(self, now_s: float) -> list[Hashable]:
         gone = [a for a, seen in self.peers.items() if now_s - seen > self.peer_timeout_s]

@@ -257,6 +257,28 @@ def test_peers_and_decoders_are_bounded():
         unit.close()
 
 
+def test_a_full_peer_table_gives_a_quiet_peers_place_to_a_new_sender_never_a_talking_ones():
+    unit = SocketUnit(["udpin:127.0.0.1:0"])
+    link = unit.links[0]
+    link.max_peers = 2
+    talker, quiet, new = Peer(link.port), Peer(link.port), Peer(link.port)
+    hb = M.MAVLink_heartbeat_message(6, 8, 0, 0, 0, 3).pack(M.MAVLink(None, 255, 190))
+    try:
+        talker.send(hb)
+        quiet.send(hb)
+        unit.run(0.2)
+        for _ in range(8):                              # the talker keeps talking, once a second
+            talker.send(hb)
+            new.send(hb)
+            unit.run(1.0)
+        assert talker.name in link.peers and new.name in link.peers and quiet.name not in link.peers
+        assert link.replaced_peers == 1 and link.refused_peers >= 4   # refused until `quiet` was quiet enough
+    finally:
+        for p in (talker, quiet, new):
+            p.close()
+        unit.close()
+
+
 def _read_until(unit: SocketUnit, sock: socket.socket, want: str, deadline_s: float = 5.0):
     dec, end = Decoder(), time.monotonic() + deadline_s
     sock.setblocking(False)
