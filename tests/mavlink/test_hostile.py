@@ -27,8 +27,8 @@ from mavlink.protocol.links import open_link, parse_link
 from mavlink.protocol.tlog import strip_signature
 from mavlink.unit.compose import UnitOptions, build_unit
 from params.registry import Registry
-from tests.mavlink import signer
-from tests.mavlink.faultrig import Rig
+from tests.support import signer
+from tests.support.fakeunit import Rig
 
 KEY = bytes(range(32))
 
