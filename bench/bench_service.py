@@ -24,7 +24,7 @@ import threading
 import time
 
 from ahrs.clock import MonotonicClock  # noqa: E402
-from ahrs.drivers.minimu9 import DEFAULT_PROFILE, PROFILES, open_board  # noqa: E402
+from ahrs.drivers.minimu9 import PROFILES, SERVICE_PROFILE, board_config, open_board  # noqa: E402
 from ahrs.sim.board import SimBoard  # noqa: E402
 from mavlink.protocol.codec import Decoder  # noqa: E402
 from mavlink.protocol.links import open_link, parse_link  # noqa: E402
@@ -91,7 +91,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=20.0)
     ap.add_argument("--version", default="v1", help="simulated MinIMU-9 version")
-    ap.add_argument("--profile", default=DEFAULT_PROFILE, choices=tuple(PROFILES),
+    ap.add_argument("--profile", default=SERVICE_PROFILE, choices=tuple(PROFILES),
                     help="board configuration profile (default: the service's)")
     args = ap.parse_args()
 
@@ -104,7 +104,7 @@ def main() -> int:
     clock = MonotonicClock()
     sim = SimBoard(clock, version=args.version)
     bus = TimedBus(sim.bus)
-    board = open_board(bus, clock, args.version, PROFILES[args.profile][args.version])
+    board = open_board(bus, clock, args.version, board_config(args.version, args.profile))
     service = build_unit(board, clock, [open_link(parse_link(f"udpout:127.0.0.1:{port}"), clock)], Registry())
     latencies_s: list[float] = []
     sends_s: list[float] = []

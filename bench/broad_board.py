@@ -54,13 +54,13 @@ def _vqf_quat(res):
 def _run(job):
     path, version, profile, seed, fname, settings, with_vqf, lead = job
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-    from ahrs.drivers.minimu9 import PROFILES
+    from ahrs.drivers.minimu9 import board_config
     from ahrs.fusion.base import make_filter
     from mavlink.unit.board_replay import UT_PER_GAUSS, replay_board
     bs = _tool()
     rec = bs.load_recordings(path.parent, [path.stem])[0]
     res = replay_board(rec["t"], rec["gyr"], rec["acc"], rec["mag"] / UT_PER_GAUSS, make_filter(fname, **settings),
-                       version, PROFILES[profile][version], seed, lead=lead)
+                       version, board_config(version, profile), seed, lead=lead)
     score = lambda q: bs.broad_rmse(q, rec["quat"], rec["movement"])["total"]  # noqa: E731
     ours = score(bs.quat_mult(bs.C_NED, res.at(rec["t"])))
     # VQF's earth frame is already BROAD's ENU (x east, y magnetic north, z up)

@@ -1,10 +1,9 @@
 """MinIMU-9 board detection (v0–v6) and the board object the service reads.
 
 Detection decides by WHO_AM_I values (and the DLH's "H43" ID registers), never by an ACK alone
-(reference/minimu9.md §1.3). Every version is configured to the nearest equivalent of the paper's
-settings (SPEC §1); v1 is byte-exact to the paper (reference §2.3, §3.2) apart from the gyro FIFO
-(issue 3: stream mode so no gyro sample is lost). `VERSION_CONFIGS` is the one place those
-choices live. Must not import `ahrs.sim`, `mavlink` or `params`.
+(reference/minimu9.md §1.3). `CONFIG_TABLES` is the one place the configuration choices live, one
+table of profiles per version: `default` (BDU on, gyro FIFO on) and `paper` (the paper's exact
+bytes on v1, SPEC §1's nearest equivalent elsewhere). Must not import `ahrs.sim`, `mavlink` or `params`.
 """
 from __future__ import annotations
 
@@ -65,32 +64,58 @@ class BoardConfig:
     mag: Any
 
 
+# Configuration profiles, one table per version: profile name -> BoardConfig. `default` is what
+# `open_board` uses unless told otherwise; `paper` keeps the paper's choices (SPEC §1: 100 Hz
+# 2000 dps gyro, 400 Hz ±2 g accelerometer, 220 Hz ±5.6 G magnetometer, "continuous update"
+# BDU=0, no FIFO): on v1 exactly the paper's bytes (reference §2.3, §3.2), elsewhere the nearest
+# equivalent. `default` differs from it only where the silicon demands (issue 16): BDU=1 wherever
+# the chip has it (a burst can otherwise pair bytes of two samples, §8.6) and the gyro FIFO on
+# (no sample lost to a late reader, §3.4). Issue 18 chooses accuracy-driven defaults here.
+_LSM303D_PAPER = lsm303d.Lsm303dConfig(bdu=False)
 _LSM303D = lsm303d.Lsm303dConfig()
-# The nearest equivalent of SPEC §1 on every version. v1 is the paper's; the others use BDU=1
-# (the paper's "continuous update" exists to be exact on v1 only; elsewhere no torn samples).
-PAPER_CONFIGS: dict[str, BoardConfig] = {
-    "v0": BoardConfig(l3g.L3gConfig(100, 2000, bdu=True, chip="L3G4200D"),
-                      lsm303.AccelConfig(400, 2, bdu=True, chip="LSM303DLH"),
-                      lsm303.MagConfig(75, 5.6, chip="LSM303DLH")),          # no 220 Hz on the DLH (§2.3)
-    "v1": BoardConfig(l3g.L3gConfig(100, 2000, bdu=False, chip="L3G4200D"),
-                      lsm303.AccelConfig(400, 2, bdu=False, chip="LSM303DLM"),
-                      lsm303.MagConfig(220, 5.6, chip="LSM303DLM")),
-    "v2": BoardConfig(l3g.L3gConfig(95, 2000, bdu=True, chip="L3GD20"),
-                      lsm303.AccelConfig(400, 2, bdu=True, chip="LSM303DLHC"),
-                      lsm303.MagConfig(220, 5.6, chip="LSM303DLHC")),
-    "v3": BoardConfig(l3g.L3gConfig(100, 2000, bdu=True, chip="L3GD20H"), _LSM303D, _LSM303D),
-    "v5": BoardConfig(lsm6.Lsm6GyroConfig(104, 2000, chip="LSM6DS33"),
-                      lsm6.Lsm6AccelConfig(416, 2, chip="LSM6DS33"), lis3mdl.Lis3mdlConfig()),
-    "v6": BoardConfig(lsm6.Lsm6GyroConfig(104, 2000, chip="LSM6DSO"),
-                      lsm6.Lsm6AccelConfig(417, 2, chip="LSM6DSO"), lis3mdl.Lis3mdlConfig()),
+PROFILES = ("default", "paper")
+DEFAULT_PROFILE = "default"
+CONFIG_TABLES: dict[str, dict[str, BoardConfig]] = {
+    "v0": {"default": BoardConfig(l3g.L3gConfig(100, 2000, bdu=True, chip="L3G4200D"),
+                                  lsm303.AccelConfig(400, 2, bdu=True, chip="LSM303DLH"),
+                                  lsm303.MagConfig(75, 5.6, chip="LSM303DLH")),    # no 220 Hz on the DLH (§2.3)
+           "paper": BoardConfig(l3g.L3gConfig(100, 2000, bdu=False, fifo=False, chip="L3G4200D"),
+                                lsm303.AccelConfig(400, 2, bdu=False, chip="LSM303DLH"),
+                                lsm303.MagConfig(75, 5.6, chip="LSM303DLH"))},
+    "v1": {"default": BoardConfig(l3g.L3gConfig(100, 2000, bdu=True, chip="L3G4200D"),
+                                  lsm303.AccelConfig(400, 2, bdu=True, chip="LSM303DLM"),
+                                  lsm303.MagConfig(220, 5.6, chip="LSM303DLM")),
+           "paper": BoardConfig(l3g.L3gConfig(100, 2000, bdu=False, fifo=False, chip="L3G4200D"),
+                                lsm303.AccelConfig(400, 2, bdu=False, chip="LSM303DLM"),
+                                lsm303.MagConfig(220, 5.6, chip="LSM303DLM"))},
+    "v2": {"default": BoardConfig(l3g.L3gConfig(95, 2000, bdu=True, chip="L3GD20"),
+                                  lsm303.AccelConfig(400, 2, bdu=True, chip="LSM303DLHC"),
+                                  lsm303.MagConfig(220, 5.6, chip="LSM303DLHC")),
+           "paper": BoardConfig(l3g.L3gConfig(95, 2000, bdu=False, fifo=False, chip="L3GD20"),
+                                lsm303.AccelConfig(400, 2, bdu=False, chip="LSM303DLHC"),
+                                lsm303.MagConfig(220, 5.6, chip="LSM303DLHC"))},
+    "v3": {"default": BoardConfig(l3g.L3gConfig(100, 2000, bdu=True, chip="L3GD20H"), _LSM303D, _LSM303D),
+           "paper": BoardConfig(l3g.L3gConfig(100, 2000, bdu=False, fifo=False, chip="L3GD20H"),
+                                _LSM303D_PAPER, _LSM303D_PAPER)},
+    "v5": {"default": BoardConfig(lsm6.Lsm6GyroConfig(104, 2000, chip="LSM6DS33"),
+                                  lsm6.Lsm6AccelConfig(416, 2, chip="LSM6DS33"), lis3mdl.Lis3mdlConfig()),
+           "paper": BoardConfig(lsm6.Lsm6GyroConfig(104, 2000, chip="LSM6DS33", fifo=False, bdu=False),
+                                lsm6.Lsm6AccelConfig(416, 2, chip="LSM6DS33", bdu=False),
+                                lis3mdl.Lis3mdlConfig(bdu=False))},
+    "v6": {"default": BoardConfig(lsm6.Lsm6GyroConfig(104, 2000, chip="LSM6DSO"),
+                                  lsm6.Lsm6AccelConfig(417, 2, chip="LSM6DSO"), lis3mdl.Lis3mdlConfig()),
+           "paper": BoardConfig(lsm6.Lsm6GyroConfig(104, 2000, chip="LSM6DSO", fifo=False, bdu=False),
+                                lsm6.Lsm6AccelConfig(417, 2, chip="LSM6DSO", bdu=False),
+                                lis3mdl.Lis3mdlConfig(bdu=False))},
 }
-
-# Chosen for accuracy on a handheld or vehicle-mounted unit (issue 18): the L3G gyros at about
-# 200 Hz with a 50 Hz bandwidth (BW code 2; ~4.5 ms of filter delay instead of the paper's ~18 ms at
-# 12.5 Hz), the accelerometer at ±8 g or ±16 g (the paper's ±2 g clips 2-22 % of fast motion), BDU
-# on everywhere (no torn samples), magnetometers at their fastest low-noise rate.
+# `accuracy` (issue 18; what the service runs: SERVICE_PROFILE): chosen for accuracy on a handheld
+# or vehicle-mounted unit, measured by bench/broad_board.py. The L3G gyros at about 200 Hz with a
+# 50 Hz bandwidth (BW code 2; ~4.5 ms of filter delay instead of ~18 ms at the paper's 12.5 Hz),
+# the accelerometers at ±8 g (DLx) or ±16 g (the paper's ±2 g clips 2-22 % of fast motion), BDU
+# and the gyro FIFO on as in `default`. The LSM6 gyros stay at 104 Hz: at 208 Hz the poller lost
+# 0.8 % of the samples (07 fast rotation through v5: 9.1° vs 4.7°).
 _LSM303D_ACC = lsm303d.Lsm303dConfig(accel_range_g=16, mag_range_gauss=4)
-ACCURACY_CONFIGS: dict[str, BoardConfig] = {
+_ACCURACY = {
     "v0": BoardConfig(l3g.L3gConfig(200, 2000, bandwidth_code=0b10, bdu=True, chip="L3G4200D"),
                       lsm303.AccelConfig(400, 8, bdu=True, chip="LSM303DLH"),
                       lsm303.MagConfig(75, 5.6, chip="LSM303DLH")),
@@ -102,17 +127,25 @@ ACCURACY_CONFIGS: dict[str, BoardConfig] = {
                       lsm303.MagConfig(220, 5.6, chip="LSM303DLHC")),
     "v3": BoardConfig(l3g.L3gConfig(200, 2000, bandwidth_code=0b10, bdu=True, chip="L3GD20H"),
                       _LSM303D_ACC, _LSM303D_ACC),
-    # LSM6 gyro at 104 Hz (bandwidth ~35 Hz): without the chip's FIFO the poller loses ~0.8 % of
-    # the samples at 208 Hz (measured by bench/broad_board.py: 07 fast rotation 9.1° vs 4.7°)
     "v5": BoardConfig(lsm6.Lsm6GyroConfig(104, 2000, chip="LSM6DS33"),
                       lsm6.Lsm6AccelConfig(416, 16, chip="LSM6DS33"), lis3mdl.Lis3mdlConfig()),
     "v6": BoardConfig(lsm6.Lsm6GyroConfig(104, 2000, chip="LSM6DSO"),
                       lsm6.Lsm6AccelConfig(417, 16, chip="LSM6DSO"), lis3mdl.Lis3mdlConfig()),
 }
-# Selectable configuration profiles: "paper" (SPEC §1, the paper's settings) and "accuracy" (the default).
-PROFILES: dict[str, dict[str, BoardConfig]] = {"paper": PAPER_CONFIGS, "accuracy": ACCURACY_CONFIGS}
-DEFAULT_PROFILE = "accuracy"
-VERSION_CONFIGS: dict[str, BoardConfig] = PROFILES[DEFAULT_PROFILE]
+for _v, _cfg in _ACCURACY.items():
+    CONFIG_TABLES[_v]["accuracy"] = _cfg
+PROFILES = (*PROFILES, "accuracy")
+SERVICE_PROFILE = "accuracy"          # serve and replay --board; the library default stays DEFAULT_PROFILE
+VERSION_CONFIGS: dict[str, BoardConfig] = {v: t[DEFAULT_PROFILE] for v, t in CONFIG_TABLES.items()}
+
+
+def board_config(version: str, profile: str = DEFAULT_PROFILE) -> BoardConfig:
+    """The configuration of `profile` ("default", "paper" or "accuracy") for board `version`."""
+    if version not in CONFIG_TABLES:
+        raise ValueError(f"unknown MinIMU-9 version {version!r}; choose one of {', '.join(CONFIG_TABLES)}")
+    if profile not in CONFIG_TABLES[version]:
+        raise ValueError(f"unknown configuration profile {profile!r}; choose one of {', '.join(PROFILES)}")
+    return CONFIG_TABLES[version][profile]
 
 
 @dataclass
@@ -329,9 +362,10 @@ class MinImu9:
 
     SENSORS = ("gyro", "accel", "mag")
 
-    def __init__(self, bus: I2CBus, clock: Clock, info: BoardInfo, config: BoardConfig | None = None):
+    def __init__(self, bus: I2CBus, clock: Clock, info: BoardInfo, config: BoardConfig | None = None,
+                 profile: str = DEFAULT_PROFILE):
         self.bus, self.info, self.clock = bus, info, clock
-        self.config = config or VERSION_CONFIGS[info.version]
+        self.config = config or board_config(info.version, profile)
         self.gyro = _gyro_driver(bus, clock, *info.gyro, self.config.gyro)
         self.accel = _accel_driver(bus, clock, *info.accel, self.config.accel)
         self.mag = _mag_driver(bus, clock, *info.mag, self.config.mag)
@@ -352,6 +386,10 @@ class MinImu9:
     def gyro_period_s(self) -> float:
         """The gyro's sample period as measured on line (timing.py); nominal until measured."""
         return self.gyro.timing.period_s
+
+    @property
+    def gyro_period_measured(self) -> bool:
+        return self.gyro.timing.warmed_up
 
     @property
     def health(self) -> dict[str, SensorHealth]:
@@ -416,14 +454,11 @@ class MinImu9:
 
 
 def open_board(bus: I2CBus, clock: Clock, version: str | None = None,
-               config: BoardConfig | None = None, profile: str = "paper") -> MinImu9:
-    """Detect (or, with `version`, assume) the board on `bus`, configure it and return it; without
-    `config`, the configuration of `profile` ("accuracy" or "paper", PROFILES) for that version.
-    The service opens DEFAULT_PROFILE (ahrs.imu_source.open_imu); this library default stays the
-    paper's, which the test rigs and mavlink.testing were written against (issue 18 note)."""
+               config: BoardConfig | None = None, profile: str = DEFAULT_PROFILE) -> MinImu9:
+    """Detect (or, with `version`, assume) the board on `bus`, configure it and return it;
+    `config` (a BoardConfig) or `profile` (a CONFIG_TABLES profile name) chooses the bytes."""
     if profile not in PROFILES:
         raise ValueError(f"unknown configuration profile {profile!r}; choose one of {', '.join(PROFILES)}")
-    info = detect(bus, version)
-    board = MinImu9(bus, clock, info, config or PROFILES[profile][info.version])
+    board = MinImu9(bus, clock, detect(bus, version), config, profile)
     board.configure()
     return board

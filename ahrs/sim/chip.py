@@ -13,8 +13,12 @@ True output rate: a chip's samples come at its *true* rate, not the register's n
 94.7 Hz) times `1 + rate_error`, the oscillator error of this chip instance (a fraction, set by
 SimBoard from its seed, or by hand at any time). Both streams of a two-sensor chip share it.
 
-A transaction is atomic in simulated time (the clock does not move inside a read), so a burst
-never straddles an output update: BDU has no visible effect here and is not modelled.
+Torn reads (reference/minimu9.md §2.3 "Design note on BDU", §8.6): a transaction takes bus time,
+BYTE_S per byte at 400 kHz (§5.4), starting at the clock's now (which does not move). With BDU
+off (`bdu()` False) an output update that falls inside a burst is written at once, so the bytes
+after it come from the next sample: a high byte of one sample with the low byte of another. With
+BDU on the update waits for the end of the burst, as the chip's output registers wait for the
+MSB and LSB to be read.
 """
 from __future__ import annotations
 
@@ -26,6 +30,14 @@ from typing import Callable
 from ..clock import Clock
 
 Counts = tuple[int, int, int]
+# Turn-on (reference/minimu9.md §7): a chip needs time after power-up before it answers sensibly
+# (an L3G4200D driver waits T_POR = 10 ms [spin-core]), and Linux drops the first 2 samples after
+# leaving power-down on every chip here (`bootime = 2` [lx-accel], [lx-gyro], [lx-magn]). Modelled:
+# the first sample comes TURN_ON_S plus one period after the chip is enabled, and the first
+# UNSETTLED_SAMPLES read zero on every axis (a stand-in for "not valid yet", as a chip reads
+# zeros before it is enabled, §8.3).
+TURN_ON_S = 0.010
+UNSETTLED_SAMPLES = 2
 
 
 def clamp_int16(x: float) -> int:
@@ -111,12 +123,15 @@ class SimStream:
         self.lost = 0                                 # samples dropped by a full FIFO
         self.produced = 0
         self.last_t_s: float | None = None            # true instant of the newest sample made
+        self.sink: Callable[[bytes], None] | None = None   # gets every sample (a chip's own FIFO)
         self._stuck: tuple[int, int] | None = None    # (axis, frozen count)
         self.reset()
 
     def reset(self) -> None:
         self.t_on_s: float | None = None
         self.odr: float | None = None
+        self.nominal_odr: float | None = None
+        self.since_on = 0
         self.last_k = 0
         self.ready = False
         self.overrun = False
@@ -124,6 +139,9 @@ class SimStream:
 
     def make(self, t_s: float, faults: ChipFaults) -> bytes:
         c = list(self.sample(t_s))
+        if self.since_on < UNSETTLED_SAMPLES:         # still settling after turn-on: not valid
+            c = [0, 0, 0]
+        self.since_on += 1
         if faults.stuck_axis is None:
             self._stuck = None
         else:
@@ -145,14 +163,20 @@ class SimStream:
 
     def refresh(self, now_s: float, faults: ChipFaults, regs: bytearray, rate_factor: float = 1.0) -> None:
         odr = self.odr_hz()
-        if odr is not None:
-            odr *= rate_factor                        # the true rate (SimChip.rate_factor)
+        nominal = odr
         if odr is None:
             self.t_on_s, self.odr = None, None        # powered down: registers keep the last sample
             return
-        if self.t_on_s is None or odr != self.odr:
-            self.t_on_s, self.odr, self.last_k = now_s, odr, 0   # first sample one period later
+        odr *= rate_factor                            # the true rate (SimChip.rate_factor)
+        if self.t_on_s is None or nominal != self.nominal_odr:
+            # leaving power-down (or a new rate): the first sample comes TURN_ON_S plus one
+            # period later, and the first UNSETTLED_SAMPLES are not valid yet
+            self.t_on_s, self.odr, self.nominal_odr, self.last_k = now_s + TURN_ON_S, odr, nominal, 0
+            self.since_on = 0
             return
+        if odr != self.odr:                           # the oscillator moved: same phase, new period
+            self.t_on_s = self.t_on_s + self.last_k / self.odr - self.last_k / odr
+            self.odr = odr
         k = math.floor((now_s - self.t_on_s) * odr + 1e-9)
         new = k - self.last_k
         if new <= 0:
@@ -161,7 +185,13 @@ class SimStream:
         if self.fifo_mode is None:
             if self.ready or new > 1:
                 self.overrun = True
-            regs[self.out_base:self.out_base + 6] = self.make(t0 + k * period, faults)
+            if self.sink is not None:                 # a FIFO elsewhere takes every sample
+                for j in range(self.last_k + 1, k + 1):
+                    data = self.make(t0 + j * period, faults)
+                    self.sink(data)
+            else:
+                data = self.make(t0 + k * period, faults)
+            regs[self.out_base:self.out_base + 6] = data
             self.ready = True
         else:
             depth = self.fifo_depth
@@ -194,6 +224,8 @@ class SimChip:
     ALWAYS_INCREMENT = False       # the DLx magnetometer increments without the flag
     WHO_AM_I_REG: int | None = 0x0F
     ACTUAL_ODR_FACTOR = 1.0        # the datasheet's actual output rate over the nominal one
+    BYTE_S = 9 / 400_000           # one byte + ACK at 400 kHz (reference §5.4)
+    HEADER_BYTES = 3               # address+W, sub-address, address+R before the first data byte
     read_only: frozenset[int] = frozenset()
 
     def __init__(self, clock: Clock, reset: dict[int, int], seed: int = 0):
@@ -230,6 +262,10 @@ class SimChip:
     def on_write(self, reg: int, value: int) -> None:
         """Side effects of a configuration write."""
 
+    def bdu(self) -> bool:
+        """Block data update on: output registers never change inside a burst (no tearing)."""
+        return True
+
     def fifo_stream(self, reg: int) -> SimStream | None:
         """The stream whose FIFO feeds `reg`, when that FIFO is on."""
         for s in self.streams:
@@ -250,9 +286,16 @@ class SimChip:
 
     def read(self, reg: int, length: int) -> bytes:
         addr, inc = self.sub_address(reg)
+        now = self.clock.now_s()
         self.refresh()
+        tear = length > 1 and not self.bdu()
+        factor = self.rate_factor()
         out = bytearray()
-        for _ in range(length):
+        for i in range(length):
+            if tear and i:                 # the bus has moved on: a sample due now is written now
+                for s in self.streams:
+                    if s.fifo_mode is None and s.out_base <= addr <= s.out_last:
+                        s.refresh(now + (self.HEADER_BYTES + i) * self.BYTE_S, self.faults, self.regs, factor)
             out.append(self.read_register(addr))
             if inc:
                 addr = self.next_address(addr)

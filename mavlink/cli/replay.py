@@ -2,7 +2,7 @@
 
     minimu-ahrs replay --input IN.csv|IN.tlog --output OUT.csv [--params FILE.parm]
                        [--filter NAME] [--set KEY=VALUE ...]
-    minimu-ahrs replay --board v1|v2|v3|v5|v6 [--board-config accuracy|paper] [--seed N]
+    minimu-ahrs replay --board v1|v2|v3|v5|v6 [--chips accuracy|default|paper] [--seed N]
                        [--mag-unit uT|gauss] [--no-residual] --input TRUTH.csv --output OUT.csv
 
 With `--board`, the CSV is taken as the true physical signals (every sensor in every row, any high
@@ -49,8 +49,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="override one filter setting (float, int or true/false); repeatable")
     parser.add_argument("--board", choices=("v0", "v1", "v2", "v3", "v5", "v6"),
                         help="run the CSV (true signals) through this simulated MinIMU-9 version and its drivers")
-    parser.add_argument("--board-config", default=None, choices=("accuracy", "paper"),
-                        help="with --board: the board configuration (default accuracy; paper = SPEC §1's settings)")
+    parser.add_argument("--chips", default=None, choices=("accuracy", "default", "paper"),
+                        help="with --board: the chips' configuration (default accuracy, as serve; paper = SPEC §1's bytes)")
     parser.add_argument("--seed", type=int, default=0,
                         help="with --board: draws the chips' rate errors, calibration residual and noise")
     parser.add_argument("--mag-unit", default="uT", choices=("uT", "gauss"),
@@ -134,7 +134,7 @@ def _board_run(args: argparse.Namespace) -> int:
 
     import numpy as np
 
-    from ahrs.drivers.minimu9 import DEFAULT_PROFILE, PROFILES
+    from ahrs.drivers.minimu9 import SERVICE_PROFILE, board_config
     from ahrs.replay import OUTPUT_HEADER, read_rows
     from mavlink.unit.board_replay import UT_PER_GAUSS, Residual, replay_board
     if args.input == "-" or _is_tlog(args.input):
@@ -147,8 +147,8 @@ def _board_run(args: argparse.Namespace) -> int:
     vec = lambda k: np.array([r[k] for r in rows], float)   # noqa: E731
     mag = vec(4) / (UT_PER_GAUSS if args.mag_unit == "uT" else 1.0)
     filt = make_filter(args.filter or DEFAULT_FILTER, **_parse_settings(args.set))
-    profile = args.board_config or DEFAULT_PROFILE
-    res = replay_board(t, vec(2), vec(3), mag, filt, args.board, PROFILES[profile][args.board], args.seed,
+    profile = args.chips or SERVICE_PROFILE
+    res = replay_board(t, vec(2), vec(3), mag, filt, args.board, board_config(args.board, profile), args.seed,
                        Residual.none() if args.no_residual else Residual())
     q = res.at(t)
     lines = [OUTPUT_HEADER + "\n"] + [f"{r[0]},{w:.9f},{x:.9f},{y:.9f},{z:.9f}\n" for r, (w, x, y, z) in zip(rows, q)]

@@ -7,6 +7,7 @@ import signal
 import threading
 
 from ahrs.clock import MonotonicClock
+from ahrs.drivers.minimu9 import PROFILES, SERVICE_PROFILE
 from ahrs.imu_source import SPEC_HELP, open_imu
 from mavlink.protocol.identity import Profile
 from mavlink.protocol.links import open_link, parse_link
@@ -28,9 +29,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="force the MinIMU-9 version (v0, v1, v2, v3, v5, v6) instead of detecting it by "
                         "WHO_AM_I: each chip must still answer (see `minimu-ahrs probe`)")
     p.add_argument("--seed", type=int, default=0, help="simulator seed (with --imu sim)")
-    p.add_argument("--board-config", default="accuracy", choices=("accuracy", "paper"),
-                   help="board configuration: accuracy (default: ~200 Hz gyro with a 50 Hz bandwidth, "
-                        "±8/16 g) or paper (SPEC §1's exact settings: 100 Hz gyro, 12.5 Hz bandwidth, ±2 g)")
+    p.add_argument("--chips", choices=PROFILES, default=SERVICE_PROFILE,
+                   help="the chips' configuration: 'accuracy' (the service's: ~200 Hz L3G gyro at 50 Hz "
+                        "bandwidth, ±8/16 g, BDU and FIFO on), 'default' (the paper's rates and ranges with BDU "
+                        "and FIFO on) or 'paper' (the paper's exact register bytes on v1)")
     p.add_argument("--profile", choices=[p.name.lower() for p in Profile],
                    help="identity (parameter MAV_PROFILE): standalone vehicle at compid 1 (default), "
                         "peripheral beside a flight controller (compid 200, autopilot INVALID), or "
@@ -77,8 +79,7 @@ def run(args: argparse.Namespace) -> int:
     for name, value in identity_overrides(args).items():
         registry.set(name, value)
     specs = [parse_link(text) for text in (args.mavlink or [DEFAULT_LINK])]
-    _, board, _ = open_imu(args.imu, clock, version=args.board, seed=args.seed,
-                           config_profile=getattr(args, "board_config", "accuracy"))
+    _, board, _ = open_imu(args.imu, clock, version=args.board, seed=args.seed, profile=args.chips)
     log.info("board %s on %s: gyro %s, accel %s, mag %s", board.info.version, args.imu,
              board.info.gyro, board.info.accel, board.info.mag)
     links = [open_link(spec, clock) for spec in specs]

@@ -194,7 +194,7 @@ def replay_board(t_s: Iterable[float], gyro_rad_s: np.ndarray, accel_m_s2: np.nd
     t = np.asarray(list(t_s), float)
     if len(t) < 2 or not np.all(np.diff(t) > 0):
         raise ValueError("the recording needs at least two rows with increasing time")
-    config = config or minimu9.VERSION_CONFIGS[version]
+    config = config or minimu9.board_config(version, minimu9.SERVICE_PROFILE)
     spec = minimu9.VERSIONS[version]
     errors = residual_errors(residual, version, seed, config)
     bws = {r: bandwidth_hz(getattr(spec, r)[0], r, getattr(config, r)) for r in ("gyro", "accel", "mag")}

@@ -5,6 +5,8 @@ Real drivers read the simulator through the bus seam; the clock is a FakeClock.
 """
 from __future__ import annotations
 
+import struct
+
 import pytest
 
 from ahrs.clock import FakeClock
@@ -105,3 +107,98 @@ def test_gyro_samples_are_stamped_on_the_chips_measured_rate(version, error):
             assert all(b.t_s - a.t_s == pytest.approx(true_period, rel=2e-3) for a, b in zip(got, got[1:]))
     assert board.gyro.timing.rate_hz == pytest.approx(sim.true_odr_hz("gyro"), rel=1e-3)
     assert worst_s < 0.25 / board.rates_hz["gyro"], worst_s          # within a quarter period
+
+
+@pytest.mark.parametrize("version", ["v5", "v6"])
+def test_the_lsm6_fifo_keeps_every_gyro_sample_through_a_100_ms_stall(version):
+    from dataclasses import replace
+    from ahrs.drivers.minimu9 import VERSION_CONFIGS
+
+    def lost(fifo: bool) -> int:
+        clock = FakeClock(1.0)
+        sim = SimBoard(clock, Still(), version=version, rate_errors={"gyro": 0.02})
+        cfg = VERSION_CONFIGS[version]
+        board = open_board(sim.bus, clock, config=replace(cfg, gyro=replace(cfg.gyro, fifo=fifo)))
+        poll_all(clock, board, 0.5)
+        k0, got = sim.gyro.gyro.last_k, 0
+        for dt in [0.005] * 40 + [0.100] + [0.005] * 40:      # a reader that stalls 100 ms once
+            clock.advance(dt)
+            samples = board.read_gyro()
+            got += len(samples)
+            assert all(b.t_s > a.t_s for a, b in zip(samples, samples[1:]))
+        for _ in range(10):
+            clock.advance(0.0)
+            got += len(board.read_gyro())
+        return (sim.gyro.gyro.last_k - k0) - got
+
+    assert lost(fifo=True) == 0
+    assert lost(fifo=False) >= 9                                # one sample per period of the stall
+
+
+@pytest.mark.parametrize("version", ["v0", "v1", "v2"])
+def test_a_dlx_magnetometer_left_locked_by_a_partial_read_is_released(version):
+    clock = FakeClock(1.0)
+    sim = SimBoard(clock, Still(), version=version)
+    board = open_board(sim.bus, clock)
+    poll_all(clock, board, 0.3)
+    frozen = sim.bus.read(0x1E, 0x03, 2)                  # someone reads two of the six bytes
+    assert sim.bus.read(0x1E, 0x09, 1)[0] & 0x02          # SR_REG_M LOCK
+    clock.advance(0.2)
+    assert sim.bus.read(0x1E, 0x03, 2) == frozen or sim.mag.locked   # no new data placed meanwhile
+    got = poll_all(clock, board, 0.3)
+    assert got["mag"] and board.health["mag"].unlocked >= 1 and not sim.mag.locked
+
+
+@pytest.mark.parametrize("version", ["v1", "v3", "v5"])
+def test_bdu_off_tears_samples_and_the_default_profile_never_delivers_one(version):
+    """Random read instants: with the paper's BDU=0 some bursts pair bytes of two samples (the
+    simulator's bus takes time); with the default profile (BDU on) every accelerometer sample
+    the driver delivers is one the chip made."""
+    import random
+    from ahrs.sim.errors import AccelErrors, ErrorModel
+
+    def torn(profile: str) -> tuple[int, int]:
+        rng = random.Random(11)
+        clock = FakeClock(1.0)
+        sim = SimBoard(clock, Still(), ErrorModel(accel=AccelErrors(noise_m_s2=0.5)), version=version)
+        board = open_board(sim.bus, clock, profile=profile)
+        stream = sim.accel.accel
+        made, make = set(), stream.make
+
+        def recording(t_s, faults):
+            data = make(t_s, faults)
+            made.add(data)
+            return data
+        stream.make = recording
+        bad = n = 0
+        for _ in range(1500):
+            clock.advance(rng.uniform(0.0005, 0.004))
+            a = board.read_accel()
+            if a is not None:
+                n += 1
+                bad += struct.pack("<3h", *a.raw) not in made
+        return bad, n
+
+    bad_paper, n_paper = torn("paper")
+    bad_default, n_default = torn("default")
+    assert n_paper > 500 and n_default > 500
+    assert bad_paper > 0, "the simulator tears with BDU off"
+    assert bad_default == 0
+
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+def test_no_unsettled_sample_after_turn_on_reaches_the_caller(version):
+    """The chips' first samples after power-up are not valid (the simulator makes them zero);
+    the drivers drop them, after the first configuration and after a silent reset."""
+    from ahrs.sim.errors import ErrorModel, GyroErrors
+    clock = FakeClock(1.0)
+    sim = SimBoard(clock, Still(), ErrorModel(gyro=GyroErrors(bias_rad_s=(0.35, -0.61, 1.17))), version=version)
+    board = open_board(sim.bus, clock)
+    first = poll_all(clock, board, 0.3, dt_s=0.002)
+    sim.faults("gyro").brown_out()
+    again = poll_all(clock, board, 1.5, dt_s=0.002)
+    for got in (first, again):
+        for role in ROLES:
+            assert got[role], role
+            assert all(any(v != 0 for v in s.raw) for s in got[role]), role

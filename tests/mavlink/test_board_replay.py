@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from ahrs import quat
-from ahrs.drivers.minimu9 import PROFILES
+from ahrs.drivers.minimu9 import board_config
 from ahrs.fusion.base import make_filter
 from mavlink.cli.replay import main as replay_main
 from mavlink.unit.board_replay import Residual, replay_board
@@ -62,7 +62,7 @@ def test_board_errors_refused(tmp_path):
 @pytest.mark.parametrize("version", ["v1", "v5"])
 def test_each_delivered_gyro_sample_is_stamped_with_its_true_instant(version):
     t, g, a, m, _ = _truth(seconds=4.0)
-    cfg = PROFILES["accuracy"][version]
+    cfg = board_config(version, "accuracy")
     res = replay_board(t, g, a, m / 100.0, make_filter("quaternion"), version, cfg, seed=3)
     nominal = float(cfg.gyro.odr_hz)
     true_rate = res.rates_hz["gyro"]
@@ -79,7 +79,7 @@ def test_each_delivered_gyro_sample_is_stamped_with_its_true_instant(version):
 def test_no_residual_means_nominal_rates_and_the_same_draw_for_the_same_seed():
     t, g, a, m, _ = _truth(seconds=2.0)
     one = replay_board(t, g, a, m / 100.0, make_filter("quaternion"), "v1", seed=5, residual=Residual.none())
-    assert one.rates_hz["gyro"] == pytest.approx(float(PROFILES["accuracy"]["v1"].gyro.odr_hz))
+    assert one.rates_hz["gyro"] == pytest.approx(float(board_config("v1", "accuracy").gyro.odr_hz))
     a1 = replay_board(t, g, a, m / 100.0, make_filter("quaternion"), "v1", seed=5)
     a2 = replay_board(t, g, a, m / 100.0, make_filter("quaternion"), "v1", seed=5)
     assert np.array_equal(a1.q_ned_sensor, a2.q_ned_sensor)
