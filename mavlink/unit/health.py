@@ -64,18 +64,15 @@ class Health:
             if why is not None:
                 reasons[name] = why
         est = self.sampler.filter.estimate()
-        # the filter's own flags (ahrs.fusion.guard): a period in which it dropped samples or
-        # clamped a gap is an unhealthy AHRS period; an ignored magnetometer an unhealthy mag
+        # the filter's own flags (ahrs.fusion.guard): a period in which it dropped bad samples is
+        # an unhealthy AHRS period; an ignored magnetometer an unhealthy mag. Clamped gaps are
+        # counted (Estimate.dt_clamped) but not reported: start-up gives a few on every boot.
         rejected, clamped = est.rejected, est.dt_clamped
         new_rejected = rejected - self._filter_counts[0] if rejected >= self._filter_counts[0] else rejected
-        new_clamped = clamped - self._filter_counts[1] if clamped >= self._filter_counts[1] else clamped
         self._filter_counts = (rejected, clamped)
         if new_rejected:
             self._filter_why = (now_s + FILTER_HOLD_S, f"bad samples dropped ({rejected} so far: not finite, "
                                                       f"absurd or out of order)")
-        elif new_clamped:
-            self._filter_why = (now_s + FILTER_HOLD_S, f"sample gaps longer than the filter's max dt "
-                                                      f"({clamped} so far)")
         elif self._filter_why is not None and now_s >= self._filter_why[0]:
             self._filter_why = None
         if est.mag_ignored and "mag" not in reasons:
