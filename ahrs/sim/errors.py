@@ -3,11 +3,26 @@
 measured = misalignment · diag(scale) · true + bias + noise  (accelerometer, gyroscope)
 measured = soft_iron · true + hard_iron + noise              (magnetometer)
 Quantisation and saturation happen in the chip models, at the configured full scale.
+
+    ErrorModel.ideal()            no error at all (`serve --sim-errors none`)
+    ErrorModel.noise_only()       light noise, no systematic error (a perfectly calibrated board)
+    ErrorModel.typical(seed)      seeded systematic errors (offsets, scale, misalignment, hard and
+                                  soft iron, gyro bias and bias walk) with light noise
+    ErrorModel.datasheet(seed)    typical(seed)'s systematic errors with noise at datasheet levels:
+                                  what `serve --imu sim` carries by default (`--sim-errors typical`)
+
+Ranges (reference/minimu9.md gives sensitivities; its noise and zero-level tables are marked
+UNVERIFIED, so the figures below are ST's typical datasheet values, stated here as assumptions):
+accelerometer zero-g offset ±60 mg typical (LSM303DLM/DLHC) → 0.05–0.4 m/s²; sensitivity ±3 %;
+gyro zero-rate level ±10–25 dps at ±2000 dps full scale on the L3G parts, far less after the
+chip's own trim on the boards measured by users, drawn here as 0.2–2 °/s; rate noise density
+0.03 dps/√Hz over a ~25 Hz bandwidth → 0.15 °/s RMS per sample; accelerometer noise ~3.5 mg RMS;
+magnetometer noise ~3 mgauss RMS; hard iron of a board near a Pi 20–150 mgauss; soft iron ±15 %.
 """
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -57,6 +72,22 @@ class ErrorModel:
         """Realistic noise and no systematic error (a perfectly calibrated board)."""
         return ErrorModel(AccelErrors(noise_m_s2=0.025), GyroErrors(noise_rad_s=math.radians(0.03)),
                           MagErrors(noise_gauss=0.003))
+
+    @staticmethod
+    def datasheet(seed: int = 0) -> "ErrorModel":
+        """typical(seed) with noise at datasheet levels (see the module docstring)."""
+        t = ErrorModel.typical(seed)
+        return ErrorModel(replace(t.accel, noise_m_s2=0.035), replace(t.gyro, noise_rad_s=math.radians(0.15)),
+                          replace(t.mag, noise_gauss=0.003))
+
+    @staticmethod
+    def named(name: str, seed: int = 0) -> "ErrorModel":
+        """The model `serve --sim-errors NAME` means: "none" (ideal) or "typical" (datasheet(seed))."""
+        if name == "none":
+            return ErrorModel.ideal()
+        if name == "typical":
+            return ErrorModel.datasheet(seed)
+        raise ValueError(f"unknown simulated error model {name!r}; choose none or typical")
 
     @staticmethod
     def typical(seed: int = 0) -> "ErrorModel":

@@ -15,15 +15,22 @@ saturated and stuck sensors (issue 9 "Faults"; reference/mavlink.md §2.4).
                its whole length instead of flapping it at the poll rate, and one stray NACK is
                not news;
     saturated  an axis at the clip value of its range for SATURATED_S without a break;
-    stuck      an axis that showed sensor noise (it changed in most consecutive samples of a
-               window) and then repeats one count for STUCK_SAMPLES samples. A noise-free axis
-               (the default simulator) is never judged, so rest and one-axis motion do not trip it.
+    stuck      an axis that repeats one count for longer than its own noise makes believable:
+               the noise is measured from second differences of the raw counts (x[k] − 2x[k−1] +
+               x[k−2]: smooth motion cancels, white noise of σ gives 6σ²), in LSB steps (the
+               v0/v1 accelerometer steps by 16), over the NOISE_WINDOW samples before the repeat
+               began. From σ the chance that the next sample repeats is p(σ), and the axis is
+               stuck once the run is at least STUCK_SAMPLES long and p(σ)^run < STUCK_FALSE_ALARM.
+               An axis whose noise is below one LSB (a magnetometer at low gain, a noise-free
+               simulator, a gyro at ±2000 dps resting) repeats legitimately and is not judged;
+               motion does not raise σ, so the rest after a turn does not trip it (issue 15).
 """
 from __future__ import annotations
 
 from collections import deque
 from dataclasses import dataclass, field
 import logging
+import math
 
 from ahrs.errors import BusError
 
@@ -35,9 +42,10 @@ BACKOFF_MAX_S = 2.0
 RECOVER_S = 1.0
 FLAKY_FAILURES = 3
 SATURATED_S = 0.5
-NOISE_WINDOW = 64                 # samples
-NOISE_FRACTION = 0.5              # of consecutive samples that differ: the axis is noisy
-STUCK_SAMPLES = 64
+NOISE_WINDOW = 64                 # samples of second differences behind each noise estimate
+STUCK_SAMPLES = 32                # a repeat shorter than this is never judged
+STUCK_FALSE_ALARM = 1e-12         # chance that noise of the measured σ repeats this long
+MIN_NOISE_LSB = 0.5               # below this σ a repeating count is normal: not judged
 
 
 @dataclass
@@ -103,15 +111,62 @@ class BackoffBoard:
         return st.failures > 0 or now_s < st.latched_until
 
 
+def repeat_probability(sigma_lsb: float) -> float:
+    """Chance that two samples of a constant quantity with Gaussian noise σ (in LSB) fall in the
+    same quantisation step: Σ_k P(k)², P(k) the mass of step k (the mean on a step's centre)."""
+    if sigma_lsb <= 0.0:
+        return 1.0
+    span = int(6 * sigma_lsb) + 2
+    cdf = [0.5 * (1.0 + math.erf((k + 0.5) / (sigma_lsb * math.sqrt(2.0)))) for k in range(-span - 1, span + 1)]
+    return min(1.0, sum((cdf[i + 1] - cdf[i]) ** 2 for i in range(len(cdf) - 1)))
+
+
+class _Axis:
+    """One axis: run length of the current repeat and the noise σ (LSB) measured before it."""
+
+    def __init__(self):
+        self.prev: list[int] = []           # the last two values
+        self.step = 0                       # LSB step: gcd of the changes seen
+        self.d2sq: deque = deque(maxlen=NOISE_WINDOW)
+        self.run = 0                        # samples equal to the previous one, in a row
+        self.sigma_lsb = 0.0                # noise when the current run began
+        self.judged = False                 # the window was full when the run began
+
+    def observe(self, v: int) -> None:
+        if self.prev:
+            diff = v - self.prev[-1]
+            if diff:
+                self.step = math.gcd(self.step, abs(diff))
+                self.run = 0
+            else:
+                if self.run == 0:           # a run begins: the noise as it was before it
+                    self._snapshot()
+                self.run += 1
+            if len(self.prev) == 2:
+                self.d2sq.append((v - 2 * self.prev[-1] + self.prev[-2]) ** 2)
+        self.prev = (self.prev + [v])[-2:]
+
+    def _snapshot(self) -> None:
+        self.judged = len(self.d2sq) == NOISE_WINDOW and self.step > 0
+        if self.judged:
+            var = sum(self.d2sq) / len(self.d2sq) / (self.step * self.step)
+            # white noise: var(d2) = 6σ²; quantisation adds 1/12 per sample (6/12 in d2)
+            self.sigma_lsb = math.sqrt(max(0.0, var / 6.0 - 1.0 / 12.0))
+
+    def stuck(self) -> bool:
+        if not self.judged or self.run < STUCK_SAMPLES or self.sigma_lsb < MIN_NOISE_LSB:
+            return False
+        p = repeat_probability(self.sigma_lsb)
+        return p < 1.0 and self.run * math.log(p) < math.log(STUCK_FALSE_ALARM)
+
+
 class _AxisWatch:
-    """Per sensor: saturation time and the noise/stuck heuristic, fed with raw counts."""
+    """Per sensor: saturation time and the noise-aware stuck test, fed with raw counts."""
 
     def __init__(self):
         self.saturated_since: float | None = None
-        self.last: tuple[int, int, int] | None = None
-        self.changed = [deque(maxlen=NOISE_WINDOW) for _ in range(3)]
-        self.noisy = [False, False, False]
-        self.same = [0, 0, 0]
+        self.saturated_now: frozenset[int] = frozenset()
+        self.axes = [_Axis(), _Axis(), _Axis()]
 
     def observe(self, raw, saturated_axes, now_s: float) -> None:
         if saturated_axes:
@@ -119,18 +174,13 @@ class _AxisWatch:
                 self.saturated_since = now_s
         else:
             self.saturated_since = None
-        if self.last is not None:
-            for i in range(3):
-                diff = raw[i] != self.last[i]
-                self.changed[i].append(diff)
-                self.same[i] = 0 if diff else self.same[i] + 1
-                window = self.changed[i]
-                if len(window) == NOISE_WINDOW and sum(window) >= NOISE_FRACTION * NOISE_WINDOW:
-                    self.noisy[i] = True
-        self.last = tuple(raw)
+        self.saturated_now = frozenset(saturated_axes or ())
+        for axis, v in zip(self.axes, raw):
+            axis.observe(int(v))
 
     def stuck_axes(self) -> tuple[int, ...]:
-        return tuple(i for i in range(3) if self.noisy[i] and self.same[i] >= STUCK_SAMPLES)
+        # an axis pinned at its clip value is the saturation check's, not a stuck axis
+        return tuple(i for i, a in enumerate(self.axes) if i not in self.saturated_now and a.stuck())
 
     def saturated_for(self, now_s: float) -> float:
         return 0.0 if self.saturated_since is None else now_s - self.saturated_since

@@ -239,13 +239,24 @@ class Service:
     def _body_rate(self):
         return telemetry.rotate_to_body(self._mount, self.sampler.filter.estimate().rate_rad_s)
 
+    def has_attitude(self) -> bool:
+        """An accelerometer sample has reached the filter: before it the estimate is the filter's
+        initial quaternion (roll π in the sensor frame), not an attitude, and is not sent."""
+        return self.sampler.latest.accel is not None
+
     def _attitude(self):
+        if not self.has_attitude():
+            return None
         return telemetry.attitude(self.time_boot_ms(), self.q_ned_body(), self._body_rate())
 
     def _attitude_quaternion(self):
+        if not self.has_attitude():
+            return None
         return telemetry.attitude_quaternion(self.time_boot_ms(), self.q_ned_body(), self._body_rate())
 
     def _vfr_hud(self):
+        if not self.has_attitude():
+            return None
         return telemetry.vfr_hud(self.q_ned_body())
 
     def _scaled_imu(self):
