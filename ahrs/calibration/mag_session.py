@@ -231,6 +231,13 @@ class PlanarMagCalSession:
             if self._coverage >= 1.0:
                 self.finish(now_s)
 
+    def skip(self, now_s: float) -> None:
+        """A reading arrived that the caller does not use (the board is not level yet): the
+        sensor is alive, so no "no samples" time-out."""
+        self.update(now_s)
+        if self.state is SessionState.COLLECTING:
+            self._last_s = now_s
+
     def finish(self, now_s: float) -> None:
         """Fit what has been collected (the user says the turn is complete)."""
         if self.state is not SessionState.COLLECTING:

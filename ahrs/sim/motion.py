@@ -158,8 +158,9 @@ class Tumble:
         return MotionState(quat.normalize(q), wk)
 
 
-def demo_motion() -> Script:
-    """The slow, looping show `serve --imu sim` runs: yaw, roll and pitch sweeps with rests."""
+def demo_motion(start: Quat = Still.q_ned_sensor) -> Script:
+    """The slow, looping show `serve --imu sim` runs: yaw, roll and pitch sweeps with rests,
+    from `start` (every sweep returns to it, so the loop closes from any start)."""
     down, x, y = (0.0, 0.0, 1.0), (1.0, 0.0, 0.0), (0.0, 1.0, 0.0)
     return Script([
         Rest(5.0),
@@ -168,4 +169,4 @@ def demo_motion() -> Script:
         Turn(x, 25, 4.0), Rest(2.0), Turn(x, -50, 6.0), Rest(2.0), Turn(x, 25, 4.0),
         Rest(3.0),
         Turn(y, 20, 4.0), Rest(2.0), Turn(y, -40, 6.0), Rest(2.0), Turn(y, 20, 4.0),
-    ], loop=True)
+    ], start=start, loop=True)

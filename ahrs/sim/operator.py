@@ -11,18 +11,23 @@ Poses are named by the sensor axis that points up (`x_up`, `x_down`, `y_up`, `y_
 `z_down`), with a heading about the vertical. `ACCELCAL_POSES` maps MAVLink's
 ACCELCAL_VEHICLE_POS names to them for a board mounted with identity orientation (sensor frame
 FLU: X forward, Y left, Z up, see ahrs/types.py; the vehicle body is FRD).
+
+`Person(operator)` is a simulated user on top of the operator: it follows the unit's calibration
+prompts (`ahrs.calibration.prompt.CalPrompt`, published by the unit's calibration flows) with a
+human pause, and otherwise runs the demo motion. `serve --imu sim` carries one.
 """
 from __future__ import annotations
 
 import bisect
 import math
+from typing import Callable
 
 import numpy as np
 
 from .. import quat
 from ..clock import Clock
 from ..types import Quat, Vec3
-from .motion import Motion, MotionState, Rest, Script, Still, Tumble, Turn
+from .motion import Motion, MotionState, Rest, Script, Still, Tumble, Turn, demo_motion
 from .world import World
 
 ZERO: Vec3 = (0.0, 0.0, 0.0)
@@ -54,6 +59,18 @@ def pose_quaternion(pose: str | Quat, heading_deg: float = 0.0) -> Quat:
     return quat.normalize(quat.mul(quat.from_axis_angle(DOWN_NED, math.radians(heading_deg)), q0))
 
 
+def turn_steps(q: Quat, target: Quat, duration_s: float) -> list:
+    """The one smooth turn (about an NED axis) from orientation `q` to `target`; [] if none is needed."""
+    dq = quat.mul(target, quat.conj(q))          # target = dq ⊗ q: a turn about an NED axis
+    if dq[0] < 0:
+        dq = (-dq[0], -dq[1], -dq[2], -dq[3])
+    angle = 2.0 * math.acos(min(1.0, dq[0]))
+    s = math.sqrt(max(0.0, 1.0 - dq[0] * dq[0]))
+    if angle < 1e-6 or s < 1e-9:
+        return []
+    return [Turn((dq[1] / s, dq[2] / s, dq[3] / s), math.degrees(angle), duration_s, "ned")]
+
+
 class ControlledMotion:
     """A motion made of segments, each starting at a motion time; a finished segment holds still."""
 
@@ -68,6 +85,13 @@ class ControlledMotion:
             raise ValueError("segments must be appended in time order")
         self._starts.append(start_s)
         self._motions.append(motion)
+
+    def replace_from(self, start_s: float, motion: Motion) -> None:
+        """Drop the segments planned to start after `start_s` (not begun yet), then append."""
+        while len(self._starts) > 1 and self._starts[-1] > start_s:
+            self._starts.pop()
+            self._motions.pop()
+        self.append(start_s, motion)
 
     def at(self, t_s: float) -> MotionState:
         i = max(0, bisect.bisect_right(self._starts, t_s) - 1)
@@ -92,30 +116,27 @@ class Operator:
     def _now(self) -> float:
         return self.clock.now_s() - self.world.epoch_s
 
-    def current(self) -> Quat:
-        """The board's orientation now."""
-        return self.motion.at(self._now()).q_ned_sensor
+    def current(self, after_s: float = 0.0) -> Quat:
+        """The board's orientation now (or `after_s` from now, as things are planned)."""
+        return self.motion.at(self._now() + after_s).q_ned_sensor
 
-    def _start(self, motion: Motion) -> float:
-        self.motion.append(self._now(), motion)
-        self.busy_until_s = self.clock.now_s() + (0.0 if math.isinf(motion.duration_s) else motion.duration_s)
+    def _start(self, motion: Motion, after_s: float = 0.0) -> float:
+        """Start `motion` `after_s` from now, replacing whatever was planned from then on."""
+        self.motion.replace_from(self._now() + after_s, motion)
+        self.busy_until_s = (self.clock.now_s() + after_s
+                             + (0.0 if math.isinf(motion.duration_s) else motion.duration_s))
         return self.busy_until_s
 
+    def run(self, motion_from: "Callable[[Quat], Motion]", after_s: float = 0.0) -> float:
+        """Start the motion `motion_from(q)` builds from the orientation q the board has then."""
+        return self._start(motion_from(self.current(after_s)), after_s)
+
     def place(self, pose: str | Quat, heading_deg: float = 0.0, duration_s: float = 2.0,
-              settle_s: float = 0.5) -> float:
+              settle_s: float = 0.5, after_s: float = 0.0) -> float:
         """Turn smoothly into `pose` in `duration_s`, then hold it; returns the clock time at
-        which the board has been still for `settle_s`."""
+        which the board has been still for `settle_s`. `after_s`: begin that long from now."""
         target = pose_quaternion(pose, heading_deg)
-        q = self.current()
-        dq = quat.mul(target, quat.conj(q))          # target = dq ⊗ q: a turn about an NED axis
-        if dq[0] < 0:
-            dq = (-dq[0], -dq[1], -dq[2], -dq[3])
-        angle = 2.0 * math.acos(min(1.0, dq[0]))
-        s = math.sqrt(max(0.0, 1.0 - dq[0] * dq[0]))
-        if angle < 1e-9 or s < 1e-12:
-            return self._start(Script([Rest(settle_s)], start=target))
-        axis = (dq[1] / s, dq[2] / s, dq[3] / s)
-        return self._start(Script([Turn(axis, math.degrees(angle), duration_s, "ned"), Rest(settle_s)], start=q))
+        return self.run(lambda q: Script(turn_steps(q, target, duration_s) + [Rest(settle_s)], start=q), after_s)
 
     def turn_level(self, angle_deg: float, duration_s: float = 10.0, settle_s: float = 0.5) -> float:
         """Turn by `angle_deg` about the vertical (positive = clockwise seen from above, i.e.
@@ -131,3 +152,73 @@ class Operator:
         """Stop where the board is now."""
         self._start(Still(self.current()))
         return self.clock.now_s()
+
+
+class Person:
+    """A careful user holding the simulated board, who does what the unit's calibration asks.
+
+    `on_prompt(prompt)` is called with each `ahrs.calibration.prompt.CalPrompt` the unit
+    publishes (`serve` subscribes it to `Calibrator.prompt_listeners`; it learns nothing else
+    from the unit). After a human pause (REACTION_S, seeded) the person
+        HOLD_STILL, HOLD_LEVEL   puts the board down flat (heading 0) and leaves it there;
+        PLACE                    turns the vehicle onto the requested side (ACCELCAL_POSES) and holds it;
+        TUMBLE                   turns it slowly through every orientation until the unit stops asking;
+        TURN_FLAT                puts it flat, then turns it about the vertical, slowly, two full turns;
+        IDLE                     puts it flat and goes back to the demo motion (`demo_motion`).
+    Poses are for a board mounted with identity orientation (AHRS_ORIENT 0).
+
+        person = Person(sim.operator(), seed=1)
+        service.calibrator.prompt_listeners.append(person.on_prompt)
+    """
+
+    REACTION_S = (1.0, 2.5)           # how long the person takes to react to a new request
+    PLACE_S = 2.5                      # to turn the vehicle onto a side
+    TUMBLE_S = 600.0                   # longer than any compass calibration waits
+    TUMBLE_PEAK_DPS = 90.0
+    TURN_FLAT_DEG, TURN_FLAT_S = 720.0, 60.0
+
+    def __init__(self, operator: Operator, seed: int = 0, demo: Callable[[Quat], Motion] = demo_motion):
+        self.operator = operator
+        self.demo = demo
+        self._rng = np.random.default_rng(seed)
+        self._seed = seed
+        self.doing: str = "idle"          # the action under way (for tests and the monitor)
+        self.log: list[tuple[float, str, str | None]] = []   # (clock s, action, pose) as asked
+
+    def on_prompt(self, prompt) -> None:
+        from ..calibration import prompt as p
+        pause = float(self._rng.uniform(*self.REACTION_S))
+        op, flat = self.operator, pose_quaternion("z_up")
+        self.log.append((op.clock.now_s(), prompt.action, prompt.pose))
+        self.doing = prompt.action
+        if prompt.action in (p.HOLD_STILL, p.HOLD_LEVEL):
+            op.place("z_up", duration_s=self.PLACE_S, after_s=pause)
+        elif prompt.action == p.PLACE:
+            op.place(ACCELCAL_POSES[prompt.pose.lower()], duration_s=self.PLACE_S, after_s=pause)
+        elif prompt.action == p.TUMBLE:
+            seed = int(self._rng.integers(1 << 30))
+            op.run(lambda q: Tumble(self.TUMBLE_S, seed, self.TUMBLE_PEAK_DPS, start=q), pause)
+        elif prompt.action == p.TURN_FLAT:
+            op.run(lambda q: Script(turn_steps(q, flat, self.PLACE_S) + [
+                Rest(1.0), Turn(DOWN_NED, self.TURN_FLAT_DEG, self.TURN_FLAT_S, "ned"), Rest(1.0)], start=q), pause)
+        else:                                            # IDLE: back to the show
+            op.run(lambda q: _then(Script(turn_steps(q, flat, self.PLACE_S) + [Rest(1.0)], start=q),
+                                   self.demo(flat)), pause)
+
+
+class _Then:
+    """`first`, then `second` (from its own start) forever after."""
+
+    duration_s = math.inf
+
+    def __init__(self, first: Motion, second: Motion):
+        self.first, self.second = first, second
+
+    def at(self, t_s: float) -> MotionState:
+        if t_s < self.first.duration_s:
+            return self.first.at(t_s)
+        return self.second.at(t_s - self.first.duration_s)
+
+
+def _then(first: Motion, second: Motion) -> Motion:
+    return _Then(first, second)

@@ -27,7 +27,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--board", choices=("v0", "v1", "v2", "v3", "v5", "v6"), metavar="VERSION",
                    help="force the MinIMU-9 version (v0, v1, v2, v3, v5, v6) instead of detecting it by "
                         "WHO_AM_I: each chip must still answer (see `minimu-ahrs probe`)")
-    p.add_argument("--seed", type=int, default=0, help="simulator seed (with --imu sim)")
+    p.add_argument("--seed", type=int, default=0, metavar="N",
+                   help="simulator seed (with --imu sim): the board's sensor errors, noise and faults")
+    p.add_argument("--sim-errors", choices=("none", "typical"), default="typical",
+                   help="the simulated board's sensor errors (with --imu sim): typical (default: seeded "
+                        "offsets, scale, misalignment, hard and soft iron, gyro bias and noise at datasheet "
+                        "levels, so each calibration finds something) or none (a perfect, noise-free board)")
     p.add_argument("--profile", choices=[p.name.lower() for p in Profile],
                    help="identity (parameter MAV_PROFILE): standalone vehicle at compid 1 (default), "
                         "peripheral beside a flight controller (compid 200, autopilot INVALID), or "
@@ -74,7 +79,11 @@ def run(args: argparse.Namespace) -> int:
     for name, value in identity_overrides(args).items():
         registry.set(name, value)
     specs = [parse_link(text) for text in (args.mavlink or [DEFAULT_LINK])]
-    _, board, _ = open_imu(args.imu, clock, version=args.board, seed=args.seed)
+    errors = None
+    if args.imu.strip().startswith("sim"):
+        from ahrs.sim.errors import ErrorModel
+        errors = ErrorModel.named(args.sim_errors, args.seed)
+    _, board, sim = open_imu(args.imu, clock, version=args.board, seed=args.seed, errors=errors)
     log.info("board %s on %s: gyro %s, accel %s, mag %s", board.info.version, args.imu,
              board.info.gyro, board.info.accel, board.info.mag)
     links = [open_link(spec, clock) for spec in specs]
@@ -84,6 +93,11 @@ def run(args: argparse.Namespace) -> int:
             raise ValueError(f"--secure {conn}: no --mavlink link is spelt like that")
         links[texts.index(conn)].secure = True
     service = build_unit(board, clock, links, registry, UnitOptions(state_dir=state_dir_option(args)))
+    if sim is not None:
+        from ahrs.sim.operator import Person
+        # A simulated person holds the simulated board: it does what the unit's calibration asks.
+        person = Person(sim.operator(), seed=args.seed)
+        service.calibrator.prompt_listeners.append(person.on_prompt)
     if getattr(args, "record", None):
         from mavlink.protocol.tlog import Recorder
         Recorder(service, args.record)

@@ -41,7 +41,7 @@ def build_unit(board, clock: Clock, links: list[Link], registry: Registry | None
     ftp.install(service)
     connect.install(service)
     stream_control.install(service)
-    install_calibration(service, options.calibration)
+    service.calibrator = install_calibration(service, options.calibration)   # .prompt_listeners: the seam
     sensor_faults.install(service)        # read back-off and flaky/saturated/stuck health checks
     # MAVLink 2 signing: the key file lives beside the parameters (no state dir: signing off)
     signing.install(service, signing.Signing(signing.KeyStore(options.state_dir) if options.state_dir else None))

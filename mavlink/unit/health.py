@@ -10,6 +10,8 @@ touching this module:
     service.health.add_check("gyro", lambda: None if calibrated else "not calibrated")
 
 The AHRS bit is healthy when the filter has converged and gyro and accelerometer are healthy.
+Once converged, the filter restarting its accelerometer low-pass after a new calibration (a few
+seconds in which it still sends a valid attitude, from the start-up mean) does not drop the bit.
 `update()` returns the transitions since the last call, so the service can announce them.
 """
 from __future__ import annotations
@@ -34,6 +36,7 @@ class Health:
         self.enabled: frozenset[str] = frozenset(BITS)
         self.healthy: frozenset[str] = frozenset()
         self.reasons: dict[str, str] = {}
+        self._converged_once = False
 
     def add_check(self, bit: str, check: Callable[[], str | None]) -> None:
         """Register `check()`: while it returns a reason (text for the STATUSTEXT) the `bit`
@@ -61,7 +64,8 @@ class Health:
             if why is not None:
                 reasons[name] = why
         est = self.sampler.filter.estimate()
-        if not est.converged:
+        self._converged_once = self._converged_once or est.converged
+        if not est.converged and not self._converged_once:
             reasons["ahrs"] = "not converged"
         elif "gyro" in reasons or "accel" in reasons:
             reasons["ahrs"] = "needs gyro and accelerometer"

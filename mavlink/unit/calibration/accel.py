@@ -28,7 +28,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ahrs.calibration import AccelCalPose, AccelCalSession, SessionState, detect_face
+from ahrs.calibration import AccelCalPose, AccelCalSession, SessionState, detect_face, prompt
+from ahrs.calibration.prompt import CalPrompt
 from ahrs.calibration.accel import MAX_POSE_STD_G
 from ahrs.calibration.faces import FACE_POSES
 from ahrs.calibration.window import StillWindow
@@ -142,6 +143,7 @@ class AccelFlow(Flow):
             self._wait_since_s = now_s
             self._auto.reset()
         self._asked = pose
+        self.cal.ask(CalPrompt(prompt.PLACE, pose=pose.name, kind=self.kind))
         self._send_vehicle_pos(int(pose))
         if not self._gcs_uses_command:
             self.cal.text(pose.prompt, M.MAV_SEVERITY_CRITICAL)

@@ -21,7 +21,8 @@ stop all the same). Samples: the driver's raw field (before hard/soft iron), SPE
 """
 from __future__ import annotations
 
-from ahrs.calibration import MagCalSession, MagCalStatus
+from ahrs.calibration import MagCalSession, MagCalStatus, prompt
+from ahrs.calibration.prompt import CalPrompt
 from ahrs.errors import CalibrationFailed
 from ahrs.types import MagSample
 from mavlink.protocol.codec import M
@@ -56,6 +57,7 @@ class MagCalFlow(Flow):
         self.session.start(now_s, self.delay_s, self.retry)
         self.cal.narrator.started(self.kind)
         self.cal.text("Compass calibration started: rotate the vehicle through every orientation")
+        self.cal.ask(CalPrompt(prompt.TUMBLE, kind=self.kind))
         self._progress(now_s)
 
     def on_sample(self, sample, now_s: float) -> None:

@@ -12,12 +12,14 @@ import math
 
 from ahrs.calibration import GyroCalSession
 from ahrs.types import GyroSample
+from ahrs.calibration import prompt
 from mavlink.unit.calibration.session_flow import SessionFlow
 from mavlink.unit.settings import gyro_values
 
 
 class GyroFlow(SessionFlow):
     kind, title = "gyro", "Gyro"
+    prompt_action = prompt.HOLD_STILL
     start_text = "Gyro calibration: hold the board still"
 
     def __init__(self, cal, request):

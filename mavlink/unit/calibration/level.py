@@ -20,6 +20,7 @@ import math
 import numpy as np
 
 from ahrs import frames, quat
+from ahrs.calibration import prompt
 from ahrs.calibration import AccelModel, LevelCalSession
 from ahrs.calibration.level import G_M_S2
 from ahrs.types import AccelSample
@@ -34,6 +35,7 @@ def flat_frame(cal):
 
 class LevelFlow(SessionFlow):
     kind, title = "level", "Level"
+    prompt_action = prompt.HOLD_LEVEL
     start_text = "Level calibration: keep the vehicle level and still"
 
     def __init__(self, cal, request):
@@ -69,6 +71,7 @@ class _MeanLevelSession(LevelCalSession):
 
 class SimpleAccelFlow(SessionFlow):
     kind, title = "accel", "Simple accelerometer"
+    prompt_action = prompt.HOLD_LEVEL
     start_text = "Simple accelerometer calibration: place the vehicle level and keep it still"
 
     def __init__(self, cal, request):

@@ -9,22 +9,39 @@ COMPASS_OFS_X/Y (Z 0), COMPASS_DIA_X/Y = the scale factors Xsf, Ysf (Z 1), COMPA
 """
 from __future__ import annotations
 
-from ahrs.calibration import PlanarMagCalSession
-from ahrs.types import MagSample
+import math
+
+from ahrs import frames, quat
+from ahrs.calibration import PlanarMagCalSession, prompt
+from ahrs.types import AccelSample, MagSample
 from mavlink.unit.calibration.session_flow import SessionFlow
 from mavlink.unit.settings import mag_values
+
+LEVEL_TILT_DEG = 5.0
 
 
 class PlanarMagFlow(SessionFlow):
     kind, title = "mag", "Compass (flat)"
+    prompt_action = prompt.TURN_FLAT
     start_text = "Compass calibration: turn the vehicle one full turn, slowly, on a level surface"
 
     def __init__(self, cal, request):
         super().__init__(cal, request, PlanarMagCalSession(timeout_s=cal.settings.sample_timeout_s))
+        self._q_flat = frames.flat_from_sensor(cal.service.registry.get_int("AHRS_ORIENT"))
+        self._level = False
 
     def feed(self, sample, now_s: float) -> None:
-        if isinstance(sample, MagSample):
+        # Only while the board lies level (calibrated accelerometer within LEVEL_TILT_DEG of the
+        # mounting's flat, ahrs.frames): the turn onto the table before the flat turn is not part
+        # of it, and its tilted Z would fail the fit's levelness test.
+        if isinstance(sample, AccelSample):
+            a = quat.rotate(self._q_flat, self.cal.models.accel.apply(sample.accel_m_s2))
+            norm = math.sqrt(sum(v * v for v in a)) or 1.0
+            self._level = a[2] / norm > math.cos(math.radians(LEVEL_TILT_DEG))
+        elif isinstance(sample, MagSample) and self._level:
             self.session.add_sample(sample, now_s)
+        elif isinstance(sample, MagSample):
+            self.session.skip(now_s)
 
     def extra_timeout(self, now_s: float) -> str | None:
         if now_s - self._t_start_s > self.cal.settings.planar_timeout_s:

@@ -17,6 +17,7 @@ from __future__ import annotations
 import logging
 from typing import Mapping
 
+from ahrs.calibration.prompt import IDLE_PROMPT, CalPrompt
 from ahrs.errors import CalibrationFailed
 from mavlink.protocol.codec import M
 from mavlink.unit import live
@@ -63,6 +64,10 @@ class Calibrator:
         self.settings = settings or CalSettings()
         self.flow: Flow | None = None
         self.narrator = Narrator(self.text, False)
+        # What the running calibration waits for (ahrs/calibration/prompt.py), and who wants to
+        # know: called with each new CalPrompt (the simulator's person subscribes in `serve`).
+        self.prompt: CalPrompt = IDLE_PROMPT
+        self.prompt_listeners: list = []
         service.sampler.listeners.append(self._on_sample)
         _attach_tick(service, self._tick)
 
@@ -98,6 +103,13 @@ class Calibrator:
         return True
 
     # -- services for flows ---------------------------------------------------------------------
+    def ask(self, prompt: CalPrompt) -> None:
+        """Publish what the calibration now waits for (only changes are published)."""
+        if prompt != self.prompt:
+            self.prompt = prompt
+            for listener in list(self.prompt_listeners):
+                listener(prompt)
+
     def text(self, text: str, severity: int = M.MAV_SEVERITY_INFO) -> None:
         self.service.send_statustext(text, severity)
 
@@ -137,6 +149,8 @@ class Calibrator:
 
     def sync(self) -> None:
         self.service.calibrating = self.busy
+        if not self.busy:
+            self.ask(IDLE_PROMPT)
         if self.flow is not None and not self.flow.alive:
             self.flow = None
 

@@ -16,6 +16,7 @@ parameters a successful result writes.
 from __future__ import annotations
 
 from ahrs.calibration import SessionState
+from ahrs.calibration.prompt import CalPrompt
 from ahrs.errors import CalibrationFailed
 from mavlink.protocol.codec import M
 from mavlink.unit.calibration.runner import Flow
@@ -26,6 +27,7 @@ MAV_RESULT_CANCELLED = getattr(M, "MAV_RESULT_CANCELLED", 6)   # missing from py
 class SessionFlow(Flow):
     title = ""                       # "Gyro", "Level", ... for the STATUSTEXTs
     start_text = ""
+    prompt_action = ""               # what the person holding the board is asked (ahrs.calibration.prompt)
 
     def __init__(self, cal, request, session):
         super().__init__(cal)
@@ -57,6 +59,8 @@ class SessionFlow(Flow):
         self.cal.narrator.started(self.kind)
         if self.start_text:
             self.cal.text(self.start_text)
+        if self.prompt_action:
+            self.cal.ask(CalPrompt(self.prompt_action, kind=self.kind))
 
     def on_sample(self, sample, now_s: float) -> None:
         self.feed(sample, now_s)
