@@ -20,6 +20,7 @@ from mavlink.unit.settings import gyro_values
 class GyroFlow(SessionFlow):
     kind, title = "gyro", "Gyro"
     prompt_action = prompt.HOLD_STILL
+    guard_still = True
     start_text = "Gyro calibration: hold the board still"
 
     def __init__(self, cal, request):

@@ -36,6 +36,7 @@ def flat_frame(cal):
 class LevelFlow(SessionFlow):
     kind, title = "level", "Level"
     prompt_action = prompt.HOLD_LEVEL
+    guard_still = True
     start_text = "Level calibration: keep the vehicle level and still"
 
     def __init__(self, cal, request):
@@ -72,6 +73,7 @@ class _MeanLevelSession(LevelCalSession):
 class SimpleAccelFlow(SessionFlow):
     kind, title = "accel", "Simple accelerometer"
     prompt_action = prompt.HOLD_LEVEL
+    guard_still = True
     start_text = "Simple accelerometer calibration: place the vehicle level and keep it still"
 
     def __init__(self, cal, request):

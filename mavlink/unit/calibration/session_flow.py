@@ -18,8 +18,10 @@ from __future__ import annotations
 from ahrs.calibration import SessionState
 from ahrs.calibration.prompt import CalPrompt
 from ahrs.errors import CalibrationFailed
+from ahrs.types import MagSample
 from mavlink.protocol.codec import M
 from mavlink.unit.calibration.runner import Flow
+from mavlink.unit.calibration.still_guard import StillGuard
 
 MAV_RESULT_CANCELLED = getattr(M, "MAV_RESULT_CANCELLED", 6)   # missing from pymavlink 2.4.x dialects
 
@@ -28,12 +30,14 @@ class SessionFlow(Flow):
     title = ""                       # "Gyro", "Level", ... for the STATUSTEXTs
     start_text = ""
     prompt_action = ""               # what the person holding the board is asked (ahrs.calibration.prompt)
+    guard_still = False              # the board must not turn (still_guard.py) for the result to count
 
     def __init__(self, cal, request, session):
         super().__init__(cal)
         self.request, self.session = request, session
         self._next_progress_s = 0.0
         self._t_start_s = 0.0
+        self._guard = StillGuard() if self.guard_still else None
 
     # -- what subclasses define ---------------------------------------------------------------
     def feed(self, sample, now_s: float) -> None:
@@ -53,6 +57,8 @@ class SessionFlow(Flow):
     # -- Flow ---------------------------------------------------------------------------------
     def start(self, now_s: float) -> None:
         self._t_start_s = now_s
+        if self._guard is not None:
+            self._guard.start(now_s)
         self.session.start(now_s)
         self.request.ack(M.MAV_RESULT_IN_PROGRESS, 0)
         self._next_progress_s = now_s + self.cal.settings.ack_progress_period_s
@@ -63,6 +69,8 @@ class SessionFlow(Flow):
             self.cal.ask(CalPrompt(self.prompt_action, kind=self.kind))
 
     def on_sample(self, sample, now_s: float) -> None:
+        if self._guard is not None and isinstance(sample, MagSample) and sample.valid:
+            self._guard.add(now_s, sample.field_gauss)
         self.feed(sample, now_s)
         self._check(now_s)
 
@@ -88,6 +96,13 @@ class SessionFlow(Flow):
             return
         state = self.session.state
         if state is SessionState.SUCCESS:
+            if self._guard is not None:
+                if not self._guard.ready(now_s):
+                    return                      # the window is in; the guard's span not yet
+                moved = self._guard.moved()
+                if moved:
+                    self._fail(moved)
+                    return
             self._succeed()
         elif state.done:
             self._fail(self.session.message or state.value)
