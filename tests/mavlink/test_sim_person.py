@@ -163,3 +163,40 @@ def test_a_slowly_turning_board_fails_gyro_and_level_calibration(p5, title):
     assert _result(out, M.MAV_CMD_PREFLIGHT_CALIBRATION) == M.MAV_RESULT_FAILED
     assert any(t.startswith(f"{title} calibration FAILED: the board turned") for t in texts(out)), texts(out)
     assert rig.service.registry.get("INS_GYROFFS_Z") == 0.0 and rig.service.registry.get("AHRS_TRIM_X") == 0.0
+
+
+def _quiet_rig(seed):
+    rig = GcsRig(seed=seed)
+    rig.run(3.0)
+    return rig
+
+
+def test_an_abandoned_accelcal_times_out_in_a_minute_and_says_so():
+    rig = _quiet_rig(7)
+    rig.command(M.MAV_CMD_PREFLIGHT_CALIBRATION, 0, 0, 0, 0, 1)
+    out = rig.run_until(lambda o: any(t.startswith("Calibration FAILED") for t in texts(o)), 70.0)
+    assert "Calibration FAILED: no confirmation of LEVEL within 60 s; calibration ended" in "".join(texts(out))
+    rig.run(4.0)
+    rig.command(M.MAV_CMD_PREFLIGHT_CALIBRATION, 1)
+    assert _result(rig.run_until(_final_ack(M.MAV_CMD_PREFLIGHT_CALIBRATION), 30),
+                   M.MAV_CMD_PREFLIGHT_CALIBRATION) == M.MAV_RESULT_ACCEPTED
+
+
+def test_accelcal_is_cancelled_by_an_all_zero_command_as_mavproxy_long_sends_it():
+    rig = _quiet_rig(8)
+    rig.command(M.MAV_CMD_PREFLIGHT_CALIBRATION, 0, 0, 0, 0, 1)
+    rig.run(3.0)
+    rig.command(M.MAV_CMD_PREFLIGHT_CALIBRATION)              # MAVProxy: long PREFLIGHT_CALIBRATION
+    out = rig.run(2.0)
+    assert "Calibration cancelled" in texts(out)
+    assert rig.service.calibrator.prompt.action == "idle" and not rig.service.calibrating
+
+
+def test_a_new_calibration_replaces_an_accelcal_waiting_for_the_user():
+    rig = _quiet_rig(9)
+    rig.command(M.MAV_CMD_PREFLIGHT_CALIBRATION, 0, 0, 0, 0, 1)
+    rig.run(3.0)
+    rig.command(M.MAV_CMD_PREFLIGHT_CALIBRATION, 1)           # gyrocal
+    out = rig.run_until(_final_ack(M.MAV_CMD_PREFLIGHT_CALIBRATION), 30)
+    assert "Calibration cancelled: another one was asked for" in texts(out)
+    assert _result(out, M.MAV_CMD_PREFLIGHT_CALIBRATION) == M.MAV_RESULT_ACCEPTED

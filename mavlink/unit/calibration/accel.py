@@ -85,7 +85,8 @@ class AccelFlow(Flow):
                     and now_s - self._wait_since_s > self.cal.settings.pose_wait_timeout_s):
                 self.session.cancel()
                 self._finish_failed(now_s, f"no confirmation of {self.session.requested_pose.name} within "
-                                    f"{self.cal.settings.pose_wait_timeout_s:.0f} s")
+                                    f"{self.cal.settings.pose_wait_timeout_s:.0f} s; calibration ended, "
+                                    "nothing changed (start it again to retry)")
                 return
             self._after(now_s, done_before)
         elif now_s >= self._repeat_until_s:
@@ -99,6 +100,11 @@ class AccelFlow(Flow):
         self.cal.text("Calibration cancelled", M.MAV_SEVERITY_CRITICAL)
         self.cal.narrator.cancelled()
         self._tail(now_s, M.ACCELCAL_VEHICLE_POS_FAILED)
+
+    @property
+    def waiting_for_user(self) -> bool:
+        """Between poses, waiting for a confirmation: a new calibration command may replace it."""
+        return self.busy and self.session.state is SessionState.WAITING
 
     # -- confirmations (§6.b step 3) ----------------------------------------------------------
     def confirm(self, now_s: float, pose: int | None = None, via_command: bool = False) -> bool:

@@ -179,7 +179,7 @@ def install(service, calibrator) -> None:
             calibrator.text("Compass calibration: no such compass (this unit has compass 0 only)",
                             M.MAV_SEVERITY_WARNING)
             return M.MAV_RESULT_FAILED
-        if calibrator.busy and current() is None:
+        if current() is None and not calibrator.make_room():
             return M.MAV_RESULT_TEMPORARILY_REJECTED          # another calibration runs (§6.g)
         if current() is not None:
             current().end()                                     # a new START restarts, as ArduPilot

@@ -4,8 +4,11 @@
     p1=1 gyro (§6.a)        p5=1 accelerometer six poses (§6.b)   p5=2 level (§6.c)
     p5=4 simple accel (§6.d) p2=1 flat compass, the paper's eq. 4–6 (§6.e Recommend)
     p2=76 / p5=76 force-save: ACCEPTED (our results are valid as soon as they are written)
-    all zero: cancel the running calibration (PX4, MAVSDK `cancel()`): ACCEPTED, and the running
-              flow ends with CANCELLED (its own ACK) and "[cal] calibration cancelled"
+    all zero: cancel the running calibration (PX4, MAVSDK `cancel()`, MAVProxy
+              `long PREFLIGHT_CALIBRATION`): ACCEPTED, and the running flow ends with CANCELLED
+              (its own ACK) and "[cal] calibration cancelled"
+A new calibration while the six-pose one waits for the user between poses replaces it (the user
+who types `accelcal` again, or starts another calibration, has left the old one).
 Refused: another calibration running → TEMPORARILY_REJECTED; more than one sensor, or a value we
 do not implement (temperature cals p1=3/p5=3, baro p3, RC p4, p6, p7) → DENIED with a STATUSTEXT.
 NaN (MAVSDK's "unset") is 0.
@@ -50,8 +53,9 @@ def install(service, calibrator) -> None:
             calibrator.text(f"Calibration refused: {NAMES[which[0]]} value {which[1]} is not supported",
                             M.MAV_SEVERITY_WARNING)
             return M.MAV_RESULT_DENIED
-        if calibrator.busy:
-            calibrator.text("Calibration refused: another calibration is running", M.MAV_SEVERITY_WARNING)
+        if not calibrator.make_room():
+            calibrator.text("Calibration refused: another calibration is running (cancel it with an "
+                            "all-zero PREFLIGHT_CALIBRATION)", M.MAV_SEVERITY_WARNING)
             return M.MAV_RESULT_TEMPORARILY_REJECTED
         calibrator.begin(flow_cls(calibrator, req))
         return None                                    # the flow sends its own ACKs

@@ -94,6 +94,14 @@ class Calibrator:
         flow.start(self.now_s())
         self.sync()
 
+    def make_room(self) -> bool:
+        """A new calibration is asked for: a running one that only waits for the user (the
+        six-pose calibration between poses) is cancelled to make room; True if nothing runs now."""
+        if self.busy and getattr(self.flow, "waiting_for_user", False):
+            self.text("Calibration cancelled: another one was asked for", M.MAV_SEVERITY_WARNING)
+            self.cancel()
+        return not self.busy
+
     def cancel(self) -> bool:
         """Cancel the running calibration; False if none was running."""
         if not self.busy:

@@ -16,12 +16,12 @@ class CalSettings:
     accel_pose_samples: int = 200         # raw samples averaged per accelerometer pose (SPEC §2.1)
     still_timeout_s: float = 15.0         # gyro/level/simple: no still window within this: FAILED (moved)
     pose_still_timeout_s: float = 10.0    # six-pose: a confirmed pose that never becomes still is refused
-    pose_wait_timeout_s: float = 300.0    # six-pose: no confirmation of a pose within this: FAILED
+    pose_wait_timeout_s: float = 60.0     # six-pose: no confirmation of a pose within this: FAILED (issue 15)
     mag_samples: int = 300                # 3-D compass: samples per step (ArduPilot's buffer size)
     mag_progress_hz: float = 4.0          # MAG_CAL_PROGRESS rate (§6.e Recommend: 2–5 Hz)
     mag_report_hz: float = 1.0            # MAG_CAL_REPORT rate until ACCEPT/CANCEL (§6.e: 1–2 Hz)
     mag_report_timeout_s: float = 30.0    # ... or until this long after the result (§6.e)
-    mag_run_timeout_s: float = 300.0      # 3-D compass: not done within this: FAILED
+    mag_run_timeout_s: float = 180.0      # 3-D compass: not done within this: FAILED
     planar_timeout_s: float = 120.0       # flat compass turn not complete within this: FAILED
     sample_timeout_s: float = 2.0         # no sensor sample for this long while collecting: FAILED
     ack_progress_period_s: float = 1.0    # IN_PROGRESS ACKs at most 1 Hz, like ArduPilot [AP-cmn] (§4)
