@@ -30,7 +30,7 @@ class SMBus2Bus:
         try:
             import smbus2
         except ImportError as err:  # pragma: no cover - smbus2 is a runtime dependency
-            raise BusError(path, 0, None, detail="smbus2 is not installed") from err
+            raise BusError(path, None, None, detail="smbus2 is not installed") from err
         self._msg = smbus2.i2c_msg
         self.name = path
         try:
@@ -41,7 +41,7 @@ class SMBus2Bus:
                 hint = " (no such bus: enable I2C, e.g. `sudo raspi-config` → Interface Options → I2C)"
             elif err.errno == errno.EACCES:
                 hint = " (permission denied: add yourself to the i2c group)"
-            raise BusError(path, 0, None, err.errno, f"cannot open: {err.strerror}{hint}") from err
+            raise BusError(path, None, None, err.errno, f"cannot open: {err.strerror}{hint}") from err
 
     def read(self, addr: int, reg: int, length: int) -> bytes:
         w, r = self._msg.write(addr, [reg]), self._msg.read(addr, length)

@@ -54,11 +54,14 @@ def write_atomically(path: Path, data: bytes, mode: int) -> None:
         finally:
             os.close(fd)
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as err:
         try:
             tmp.unlink()
         except OSError:
             pass
+        if isinstance(err, OSError) and err.strerror:
+            # name the user's file, not our temporary one (issue 15)
+            raise type(err)(err.errno, err.strerror, str(path)) from None
         raise
     fsync_directory(path.parent)
 

@@ -12,7 +12,7 @@ import logging
 import os
 import sys
 
-from mavlink.cli import config
+from mavlink.cli import argtypes, config
 
 # Sub-command modules, in the order `--help` lists them.
 COMMAND_MODULES = (
@@ -30,17 +30,40 @@ COMMAND_MODULES = (
 EXIT_OK, EXIT_FAILURE, EXIT_USAGE = 0, 1, 2
 
 
+def describe_error(err: BaseException) -> str:
+    """One line for the user: an OS error as "FILE: reason" (no errno tuple), else its message."""
+    if isinstance(err, OSError) and err.strerror:
+        return f"{err.filename}: {err.strerror}" if err.filename else err.strerror
+    return str(err) or type(err).__name__
+
+
+def _version() -> str:
+    from importlib import metadata
+    try:
+        return metadata.version("minimu-ahrs")
+    except metadata.PackageNotFoundError:         # run from a source tree that is not installed
+        return "(not installed)"
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse, with a usage error on one line (the usage is one `--help` away)."""
+
+    def error(self, message: str):
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="minimu-ahrs",
         description="MAVLink attitude/heading reference unit for the Pololu MinIMU-9.")
+    parser.add_argument("--version", action="version", version=f"minimu-ahrs {_version()}")
     parser.add_argument("-v", "--verbose", action="count", default=0, help="more log output (-vv for debug)")
     parser.add_argument("--config", metavar="FILE",
                         help="TOML file of defaults, one [COMMAND] table each; the command line overrides it "
                              "(default: the first of ~/.config/minimu-ahrs/config.toml, "
                              "/etc/minimu-ahrs/config.toml)")
     parser.add_argument("--no-config", action="store_true", help="load no configuration file")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
     for name in COMMAND_MODULES:
         module = importlib.import_module(f"{__name__}.{name}")
         p = sub.add_parser(module.NAME, help=module.HELP, description=module.HELP)
@@ -70,8 +93,15 @@ def main(argv: list[str] | None = None) -> int:
         return int(args._run(args))
     except KeyboardInterrupt:
         return EXIT_OK
+    except BrokenPipeError:
+        # the reader went away (`params show | head`): nothing more to say, and nothing to flush
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_OK
+    except argtypes.UsageError as err:
+        print(f"minimu-ahrs {args.command}: error: {err}", file=sys.stderr)
+        return EXIT_USAGE
     except Exception as err:  # the one place errors become exit codes
-        logging.getLogger("minimu-ahrs").error("%s", err)
+        logging.getLogger("minimu-ahrs").error("%s", describe_error(err))
         if args.verbose > 1:
             raise
         return EXIT_FAILURE

@@ -12,6 +12,7 @@ import os
 import sys
 import time
 
+from mavlink.cli import argtypes
 from mavlink.tools.monitor_view import MonitorState, render
 
 NAME = "monitor"
@@ -21,7 +22,7 @@ CLEAR = "\x1b[H\x1b[J"
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("conn", nargs="?", default=DEFAULT_CONN, metavar="CONN",
+    p.add_argument("conn", nargs="?", default=DEFAULT_CONN, type=argtypes.link, metavar="CONN",
                    help=f"where to listen or connect, pymavlink spelling (default {DEFAULT_CONN}, where "
                         "`serve` sends by default): udpin:HOST:PORT, udpout:HOST:PORT (to a unit serving "
                         "udpin), tcp:HOST:PORT, or DEVICE[,BAUD]")

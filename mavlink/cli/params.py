@@ -13,6 +13,7 @@ import logging
 from pathlib import Path
 import sys
 
+from mavlink.cli import argtypes
 from params import metadata
 from params.errors import ParamError
 from params.parm import format_value, parse_parm, render_parm
@@ -27,7 +28,7 @@ log = logging.getLogger("minimu-ahrs.params")
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--state-dir", metavar="DIR", help="the unit's state directory (default as serve)")
-    p.add_argument("--mavlink", metavar="CONN", help="work on a running unit over this link instead")
+    p.add_argument("--mavlink", type=argtypes.link, metavar="CONN", help="work on a running unit over this link instead")
     sub = p.add_subparsers(dest="action", metavar="ACTION", required=True)
     show = sub.add_parser("show", help="list values (* marks a value that is not the default)")
     show.add_argument("pattern", nargs="?", default="*", help="a name or shell pattern, e.g. 'COMPASS_*'")

@@ -58,6 +58,34 @@ def _parse_settings(pairs: list[str]) -> dict[str, object]:
     return settings
 
 
+def _require_samples(rows: int, source_name: str, tlog: bool) -> None:
+    """A replay of nothing is a failure (exit 1), not an empty CSV."""
+    if rows == 0:
+        hint = (" (a log from `minimu-ahrs serve --record` holds one HIGHRES_IMU per raw sample; "
+                "a ground station's log, e.g. MAVProxy's, holds none)") if tlog else ""
+        raise ValueError(f"{source_name}: no sensor samples to replay{hint}")
+
+
+def _settings_class(name: str):
+    from ahrs.fusion.paper import PaperSettings
+    from ahrs.fusion.quaternion import QuaternionSettings
+    return {"paper": PaperSettings, "quaternion": QuaternionSettings}.get(name)
+
+
+def check_settings(name: str, overrides: dict[str, object]) -> None:
+    """--set keys must be settings of the filter used; the message lists the ones it has."""
+    import dataclasses
+    cls = _settings_class(name)
+    if cls is None or not overrides:
+        return
+    known = [f.name for f in dataclasses.fields(cls)]
+    unknown = sorted(set(overrides) - set(known))
+    if unknown:
+        from mavlink.cli.argtypes import UsageError
+        raise UsageError(f"--set {', '.join(unknown)}: not a setting of the {name} filter; its settings: "
+                         f"{', '.join(known)}")
+
+
 def _is_tlog(path: str) -> bool:
     from mavlink.protocol.tlog import is_tlog
     return is_tlog(path)
@@ -96,8 +124,13 @@ def _parameter_values(args: argparse.Namespace, tlog: bool) -> dict[str, float]:
 
 def _filter_and_models(args: argparse.Namespace, values: dict[str, float]):
     """(filter, models or None) from the parameter values and the command line's overrides."""
-    overrides = _parse_settings(args.set)
+    try:
+        overrides = _parse_settings(args.set)
+    except ValueError as err:
+        from mavlink.cli.argtypes import UsageError
+        raise UsageError(str(err)) from None
     if not values:
+        check_settings(args.filter or DEFAULT_FILTER, overrides)
         return make_filter(args.filter or DEFAULT_FILTER, **overrides), None
     from mavlink.unit import settings
     from params.registry import Registry
@@ -107,6 +140,7 @@ def _filter_and_models(args: argparse.Namespace, values: dict[str, float]):
     name, filter_settings = settings.filter_spec(registry)
     if args.filter and args.filter != name:
         name, filter_settings = args.filter, {}
+    check_settings(name, overrides)
     return make_filter(name, **{**filter_settings, **overrides}), settings.sensor_models(registry)
 
 
@@ -122,16 +156,21 @@ def run(args: argparse.Namespace) -> int:
         source, source_name = open(args.input, encoding="utf-8", newline=""), args.input
     try:
         if args.output == "-":
-            replay(filt, source, sys.stdout, source_name, models)
+            _require_samples(replay(filt, source, sys.stdout, source_name, models), source_name, tlog)
             return 0
         out_path = Path(args.output)
-        fd, tmp = tempfile.mkstemp(prefix=out_path.name + ".", suffix=".tmp", dir=out_path.parent or ".")
+        tmp = None
         try:
+            fd, tmp = tempfile.mkstemp(prefix=out_path.name + ".", suffix=".tmp", dir=out_path.parent or ".")
             with os.fdopen(fd, "w", encoding="utf-8", newline="") as sink:
-                replay(filt, source, sink, source_name, models)
+                rows = replay(filt, source, sink, source_name, models)
+            _require_samples(rows, source_name, tlog)
             os.replace(tmp, out_path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
+        except BaseException as err:
+            if tmp is not None:
+                Path(tmp).unlink(missing_ok=True)
+            if isinstance(err, OSError) and err.strerror:     # name the user's file, not our temporary
+                raise type(err)(err.errno, err.strerror, str(out_path)) from None
             raise
     finally:
         if source is not sys.stdin:

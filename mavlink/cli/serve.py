@@ -8,6 +8,7 @@ import threading
 
 from ahrs.clock import MonotonicClock
 from ahrs.imu_source import SPEC_HELP, open_imu
+from mavlink.cli import argtypes
 from mavlink.protocol.identity import Profile
 from mavlink.protocol.links import open_link, parse_link
 from mavlink.unit.compose import UnitOptions, build_unit
@@ -20,8 +21,8 @@ log = logging.getLogger("minimu-ahrs.serve")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--imu", default="sim", metavar="SPEC", help=f"the board: {SPEC_HELP}")
-    p.add_argument("--mavlink", action="append", metavar="CONN",
+    p.add_argument("--imu", default="sim", type=argtypes.imu, metavar="SPEC", help=f"the board: {SPEC_HELP}")
+    p.add_argument("--mavlink", action="append", type=argtypes.link, metavar="CONN",
                    help="a MAVLink link, repeatable: udpout:HOST:PORT, udpin:HOST:PORT, tcpin:HOST:PORT "
                         f"or DEVICE[,BAUD] (default {DEFAULT_LINK})")
     p.add_argument("--board", choices=("v0", "v1", "v2", "v3", "v5", "v6"), metavar="VERSION",
@@ -37,12 +38,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="identity (parameter MAV_PROFILE): standalone vehicle at compid 1 (default), "
                         "peripheral beside a flight controller (compid 200, autopilot INVALID), or "
                         "px4 (compid 1, PX4 heartbeat, for MAVSDK's calibration plugin)")
-    p.add_argument("--sysid", type=int, metavar="N", help="MAVLink system id (parameter SYSID_THISMAV)")
-    p.add_argument("--compid", type=int, metavar="N", help="MAVLink component id (parameter MAV_COMPID)")
+    p.add_argument("--sysid", type=argtypes.mav_id, metavar="N", help="MAVLink system id (parameter SYSID_THISMAV)")
+    p.add_argument("--compid", type=argtypes.mav_id, metavar="N", help="MAVLink component id (parameter MAV_COMPID)")
     p.add_argument("--state-dir", metavar="DIR", default=None,
                    help="where parameters and calibration results are kept (default $STATE_DIRECTORY "
                         "under systemd, else ~/.local/state/minimu-ahrs; 'none' keeps them in memory)")
-    p.add_argument("--secure", action="append", metavar="CONN", default=[],
+    p.add_argument("--secure", action="append", type=argtypes.link, metavar="CONN", default=[],
                    help="mark the --mavlink link spelt CONN as secure (a USB cable or loopback only): it "
                         "accepts unsigned traffic and SETUP_SIGNING while signing is on "
                         "(`minimu-ahrs signing keygen`); repeatable")
@@ -68,7 +69,7 @@ def state_dir_option(args: argparse.Namespace) -> str | None:
     from params.store import default_state_dir
     chosen = getattr(args, "state_dir", None)
     if chosen is not None and chosen.lower() == "none":
-        log.warning("parameters are kept in memory only (--state-dir none)")
+        log.info("parameters are kept in memory only (--state-dir none)")
         return None
     return chosen or str(default_state_dir())
 
@@ -84,13 +85,12 @@ def run(args: argparse.Namespace) -> int:
         from ahrs.sim.errors import ErrorModel
         errors = ErrorModel.named(args.sim_errors, args.seed)
     _, board, sim = open_imu(args.imu, clock, version=args.board, seed=args.seed, errors=errors)
-    log.info("board %s on %s: gyro %s, accel %s, mag %s", board.info.version, args.imu,
-             board.info.gyro, board.info.accel, board.info.mag)
     links = [open_link(spec, clock) for spec in specs]
     texts = list(args.mavlink or [DEFAULT_LINK])
     for conn in getattr(args, "secure", None) or []:
         if conn not in texts:
-            raise ValueError(f"--secure {conn}: no --mavlink link is spelt like that")
+            raise argtypes.UsageError(f"--secure {conn}: no --mavlink link is spelt like that "
+                                      f"(links: {', '.join(texts)})")
         links[texts.index(conn)].secure = True
     service = build_unit(board, clock, links, registry, UnitOptions(state_dir=state_dir_option(args)))
     if sim is not None:
@@ -101,15 +101,15 @@ def run(args: argparse.Namespace) -> int:
     if getattr(args, "record", None):
         from mavlink.protocol.tlog import Recorder
         Recorder(service, args.record)
-        log.warning("recording to %s", args.record)
+        log.info("recording to %s", args.record)
     stop = threading.Event()
     signal.signal(signal.SIGTERM, lambda *_: stop.set())
-    log.warning("serving %s on %s", args.imu, ", ".join(str(link) for link in links))
+    log.info("serving %s on %s", args.imu, ", ".join(str(link) for link in links))
     try:
         service.run(stop)
     except KeyboardInterrupt:
         pass
     finally:
         service.close()
-        log.warning("stopped")
+        log.info("stopped")
     return 0

@@ -21,6 +21,8 @@ import shutil
 import subprocess
 import sys
 
+from mavlink.cli import argtypes
+
 NAME = "service"
 HELP = "install, remove or print the systemd unit that runs `minimu-ahrs serve` at boot"
 UNIT_NAME = "minimu-ahrs.service"
@@ -107,8 +109,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("action", choices=("print", "install", "uninstall"),
                    help="print: write the unit to stdout; install: write it, enable and start it; "
                         "uninstall: stop, disable and remove it")
-    p.add_argument("--imu", metavar="SPEC", help="passed to serve in the unit, e.g. /dev/i2c-1")
-    p.add_argument("--mavlink", action="append", metavar="CONN",
+    p.add_argument("--imu", type=argtypes.imu, metavar="SPEC", help="passed to serve in the unit, e.g. /dev/i2c-1")
+    p.add_argument("--mavlink", action="append", type=argtypes.link, metavar="CONN",
                    help="passed to serve in the unit, repeatable, e.g. udpout:192.168.1.10:14550")
     p.add_argument("--serve-args", default="", metavar="'ARGS'",
                    help="any other serve options, quoted as one argument, e.g. '--seed 3'; "

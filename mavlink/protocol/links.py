@@ -48,6 +48,17 @@ class LinkSpec:
         return f"{self.kind}:{self.host}:{self.port}"
 
 
+def os_reason(err: BaseException) -> str:
+    """The words of an OS error, without errno tuples or reprs: pyserial wraps the OSError in a
+    SerialException whose text repeats "[Errno 2] ... [Errno 2] ...: '/dev/ttyUSB9'"."""
+    seen = err
+    while seen is not None:
+        if isinstance(seen, OSError) and seen.strerror and not seen.strerror.startswith("could not"):
+            return seen.strerror
+        seen = seen.__cause__ or seen.__context__
+    return str(err)
+
+
 def parse_link(text: str) -> LinkSpec:
     """Parse a link spelling; raises ValueError with the accepted forms."""
     forms = "udpout:HOST:PORT, udpin:HOST:PORT, tcpin:HOST:PORT or DEVICE[,BAUD]"
@@ -291,7 +302,7 @@ class SerialLink(Link):
             self._open()
         except (serial.SerialException, OSError, ValueError) as err:
             self._close_idle()
-            raise LinkError(f"cannot open serial port {spec.device}: {err}") from err
+            raise LinkError(f"cannot open serial port {spec.device}: {os_reason(err)}") from err
 
     def _open(self) -> None:
         self.port = self._serial.Serial(self.spec.device, self.spec.baud, timeout=0, write_timeout=0)
