@@ -40,8 +40,8 @@ class ParsedParm:
 def parse_parm(text: str) -> ParsedParm:
     out = ParsedParm()
     for n, raw in enumerate(text.splitlines(), 1):
-        line = raw.strip()
-        if not line or line.startswith("#"):
+        line = raw.split("#", 1)[0].strip()       # a comment may end a line, as pymavlink's mavparm
+        if not line:
             continue
         fields = line.replace(",", " ").split()
         if len(fields) != 2:

@@ -68,9 +68,11 @@ class ParamStore:
         return str(self.path)
 
     # -- reading -------------------------------------------------------------------------------
-    def load(self) -> Loaded:
-        """The stored values. Raises StoreCorrupt (after moving the file aside) if unusable."""
-        remove_stale_temporaries(self.path)
+    def load(self, move_aside: bool = True) -> Loaded:
+        """The stored values. Raises StoreCorrupt (after moving the file aside, unless
+        `move_aside` is False: a look that must change nothing, `params show`) if unusable."""
+        if move_aside:
+            remove_stale_temporaries(self.path)
         try:
             data = self.path.read_bytes()
         except FileNotFoundError:
@@ -78,7 +80,7 @@ class ParamStore:
         try:
             values = parse(data)
         except ValueError as err:
-            aside = self._move_aside()
+            aside = self._move_aside() if move_aside else None
             raise StoreCorrupt(f"{self.path}: {err}", aside) from err
         return Loaded(self.path, values, existed=True)
 

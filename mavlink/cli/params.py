@@ -60,11 +60,16 @@ class _Offline:
     """The state directory's values, loaded and saved as the service does."""
 
     def __init__(self, state_dir: str | None):
+        from params.store import StoreCorrupt
         self.registry = Registry()
-        self.persistence = Persistence(self.registry, ParamStore(state_dir or default_state_dir()))
-        report = self.persistence.load()
-        if report.status == "corrupt":
-            raise RuntimeError(report.summary())
+        store = ParamStore(state_dir or default_state_dir())
+        try:                                      # look first, changing nothing (issue 15)
+            store.load(move_aside=False)
+        except StoreCorrupt as err:
+            raise RuntimeError(f"{err}; it is left as it is: fix or remove it (the service would move "
+                               f"it aside and start on defaults)") from None
+        self.persistence = Persistence(self.registry, store)
+        self.persistence.load()
 
     def fetch(self) -> dict[str, float]:
         return self.registry.values()

@@ -74,6 +74,20 @@ def state_dir_option(args: argparse.Namespace) -> str | None:
     return chosen or str(default_state_dir())
 
 
+def keep_existing(path: str) -> str | None:
+    """A recording never overwrites one: an existing FILE.tlog is renamed FILE-N.tlog (the first
+    free N), so a restarted service keeps every flight. Returns the new name, or None."""
+    from pathlib import Path
+    p = Path(path)
+    if not p.exists():
+        return None
+    n = 1
+    while (kept := p.with_name(f"{p.stem}-{n}{p.suffix}")).exists():
+        n += 1
+    p.rename(kept)
+    return str(kept)
+
+
 def run(args: argparse.Namespace) -> int:
     clock = MonotonicClock()
     registry = Registry()
@@ -100,8 +114,9 @@ def run(args: argparse.Namespace) -> int:
         service.calibrator.prompt_listeners.append(person.on_prompt)
     if getattr(args, "record", None):
         from mavlink.protocol.tlog import Recorder
+        kept = keep_existing(args.record)
         Recorder(service, args.record)
-        log.info("recording to %s", args.record)
+        log.info("recording to %s%s", args.record, f" ({args.record} existed: kept as {kept})" if kept else "")
     stop = threading.Event()
     signal.signal(signal.SIGTERM, lambda *_: stop.set())
     log.info("serving %s on %s", args.imu, ", ".join(str(link) for link in links))

@@ -129,7 +129,14 @@ def build_spec(args: argparse.Namespace) -> UnitSpec:
     for conn in args.mavlink or []:
         extra += ["--mavlink", conn]
     extra += shlex.split(args.serve_args or "")
-    return UnitSpec(default_exec_argv(extra), args.user or default_user(), existing_groups())
+    user = args.user or default_user()
+    try:
+        import pwd
+        pwd.getpwnam(user)
+    except KeyError:
+        raise argtypes.UsageError(f"--user {user}: no such user on this machine (create it, or leave "
+                                  "--user out to run as the user who ran sudo)") from None
+    return UnitSpec(default_exec_argv(extra), user, existing_groups())
 
 
 def _systemctl(steps: list[list[str]], dry_run: bool) -> None:

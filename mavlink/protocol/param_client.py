@@ -25,6 +25,9 @@ class ParamClientError(Exception):
     pass
 
 
+NO_UNIT_S = 5.0               # nothing at all heard for this long: no unit is there
+
+
 class ParamClient:
     def __init__(self, link: Link, target: tuple[int, int] = (0, 0)):
         self.link, self.target = link, target
@@ -64,20 +67,27 @@ class ParamClient:
         if m.param_index < m.param_count:
             self.indexes[m.param_index] = name
 
-    def fetch_all(self, timeout_s: float = 30.0) -> dict[str, float]:
-        """Every parameter, by name (ParamClientError if it cannot complete within `timeout_s`)."""
+    def fetch_all(self, timeout_s: float = 30.0, no_unit_s: float = NO_UNIT_S) -> dict[str, float]:
+        """Every parameter, by name (ParamClientError if it cannot complete within `timeout_s`,
+        or if nothing at all is heard within `no_unit_s`: no unit there)."""
         self.hello()
         self.indexes.clear()
         self.send(M.MAVLink_param_request_list_message(*self.target))
-        deadline = time.monotonic() + timeout_s
+        start = time.monotonic()
+        deadline = start + timeout_s
         last_rx = time.monotonic()
+        heard = False
         while self.count is None or len(self.indexes) < self.count:
             now = time.monotonic()
+            if not heard and now - start > no_unit_s:
+                raise ParamClientError(f"no unit answered on {self.link} within {no_unit_s:.0f} s: is "
+                                       "`minimu-ahrs serve` running with a link to here?")
             if now > deadline:
                 have = len(self.indexes)
                 raise ParamClientError(f"parameter download incomplete: {have}/{self.count or '?'}")
             if self.receive(min(QUIET_S, deadline - now)):
                 last_rx = time.monotonic()
+                heard = True
             elif time.monotonic() - last_rx >= QUIET_S:
                 if self.count is None:
                     self.hello()

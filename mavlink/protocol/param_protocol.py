@@ -57,6 +57,7 @@ class ParamProtocol:
         self.service, self.registry, self.persistence = service, service.registry, persistence
         self.downloads: dict[tuple[int, Hashable], Download] = {}
         self.lists_served = 0
+        self._setting = False                # inside on_set's registry.set
         service.handlers["PARAM_REQUEST_LIST"] = self.on_request_list
         service.handlers["PARAM_REQUEST_READ"] = self.on_request_read
         service.handlers["PARAM_SET"] = self.on_set
@@ -83,6 +84,8 @@ class ParamProtocol:
         self.service.send_statustext(text, severity)
 
     def _on_commit(self, changed) -> None:
+        if self._setting and self.persistence is not None and self.persistence.last_error:
+            return                                # not saved: on_set undoes it and answers
         for spec in changed:
             self.service.broadcast(self.value_message(self.registry.index(spec.name)))
 
@@ -164,13 +167,25 @@ class ParamProtocol:
         before = self.registry.get(name)
         try:
             value = encoding.from_wire(spec, m.param_value, m.param_type)
-            held = self.registry.set(name, value)
+            self._setting = True
+            try:
+                held = self.registry.set(name, value)
+            finally:
+                self._setting = False
         except ParamError as err:
             # Always answer with the value in force (§5.3), and say why (clients.md §0.5).
             self._tell(str(err))                  # short: one STATUSTEXT chunk (<= 50 bytes)
             code = M.MAV_PARAM_ERROR_VALUE_OUT_OF_RANGE if isinstance(err, ParamOutOfRange) else PARAM_ERROR_TYPE_MISMATCH
             self._error(inbound, name, index, code)
             self.service.broadcast(self.value_message(index))
+            return
+        if held != before and self.persistence is not None and self.persistence.last_error:
+            # It could not be saved: a PARAM_SET is a lasting change, so it is undone, and the
+            # answer says the old value (issue 15: the new one was echoed though nothing was saved).
+            error = self.persistence.last_error
+            self.registry.set(name, before)       # broadcasts the value in force again
+            self._tell(f"{name} not changed: {error}", M.MAV_SEVERITY_ERROR)
+            self._error(inbound, name, index, getattr(M, "MAV_PARAM_ERROR_PERMISSION_DENIED", 3))
             return
         if held == before:                        # no change, so no change broadcast: answer anyway
             self.service.broadcast(self.value_message(index))

@@ -43,8 +43,10 @@ class CalReport:
         f = self.mag_fit
         lines = [f"magnetometer: {f.fit_status.name}: {f.message} ({len(self.mag_raw_gauss)} samples)"]
         if f.fit_status.ok:
-            lines.append("  offset (gauss) " + " ".join(f"{v:+.4f}" for v in f.offset_gauss) +
-                         f"; field {f.field_strength_gauss:.3f} gauss; fitness {f.fitness_mgauss:.1f} mgauss")
+            # in the parameters' own unit and sign (COMPASS_OFS_*: mgauss, added to the reading)
+            lines.append("  COMPASS_OFS_X/Y/Z " + " ".join(f"{v:+.1f}" for v in f.ardupilot_offsets_mgauss) +
+                         f" mgauss; field {f.field_strength_gauss * 1000:.0f} mgauss; "
+                         f"fitness {f.fitness_mgauss:.1f} mgauss")
         faces = sorted(p.face.name for p in self.accel_poses if p.face is not None)
         if self.accel_fit is None:
             lines.append(f"accelerometer: {len(self.accel_poses)} still poses found ({', '.join(faces) or 'none'}); "
