@@ -12,7 +12,6 @@ import math
 import os
 import queue
 import re
-import shutil
 import socket
 import subprocess
 import threading
@@ -28,12 +27,13 @@ from ahrs.sim.operator import ACCELCAL_POSES
 from mavlink.unit.compose import UnitOptions
 from params.registry import Registry
 
+from tests.mavlink.mavproxy_path import MAVPROXY
 from .harness import collect, gcs_listening, gcs_port, running_unit
 from .test_cal_e2e import (
     FAST, FAST_HEADING, POSE_NAMES, SEED, TILTED, Bench, accel_errors, mag_errors_mgauss, sensor_q
 )
 
-pytestmark = pytest.mark.skipif(shutil.which("mavproxy.py") is None, reason="MAVProxy is not installed")
+pytestmark = pytest.mark.skipif(MAVPROXY is None, reason="MAVProxy is not installed")
 POSE_OF_WORDS = {words: int(pose) for pose, words in POSE_WORDS.items()}
 
 
@@ -48,7 +48,7 @@ class MavProxy:
 
     def __init__(self, port: int, cwd):
         env = {**os.environ, "PYTHONUNBUFFERED": "1"}
-        self.proc = subprocess.Popen(["mavproxy.py", f"--master=udpin:127.0.0.1:{port}", "--no-state"],
+        self.proc = subprocess.Popen([MAVPROXY, f"--master=udpin:127.0.0.1:{port}", "--no-state"],
                                      stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                      text=True, env=env, cwd=cwd)
         self.lines: queue.Queue = queue.Queue()

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import os
 import queue
-import shutil
 import subprocess
 import threading
 import time
@@ -16,7 +15,7 @@ from ahrs.sim.motion import Still
 
 from .harness import running_unit
 
-MAVPROXY = shutil.which("mavproxy.py")
+from .mavproxy_path import MAVPROXY
 COMPLAINTS = ("Traceback", "Exception", "Error", "no link", "link 1 down", "fence breach", "unhealthy",
               "Failed", "timed out", "timeout")
 
@@ -61,7 +60,7 @@ class Console:
             self.proc.wait()
 
 
-@pytest.mark.skipif(MAVPROXY is None, reason="MAVProxy is not installed (pip install -e '.[test]')")
+@pytest.mark.skipif(MAVPROXY is None, reason="MAVProxy is not installed (the README's test command installs it)")
 def test_mavproxy_connects_shows_attitude_and_does_not_complain(tmp_path):
     q_body = quat.from_euler_zyx(0.0, 0.0, 1.0)                # yaw 57.3°
     with running_unit(["udpin:127.0.0.1:0"], motion=Still(quat.mul(q_body, quat.conj(frames.mounting(0))))) as unit:

@@ -10,7 +10,6 @@ from __future__ import annotations
 import json
 import os
 import re
-import shutil
 import subprocess
 import threading
 import time
@@ -20,16 +19,17 @@ import pytest
 from mavlink.unit.compose import UnitOptions
 from params.table import TABLE
 
+from tests.mavlink.mavproxy_path import MAVPROXY
 from .harness import running_unit
 
-pytestmark = pytest.mark.skipif(shutil.which("mavproxy.py") is None, reason="MAVProxy is not installed")
+pytestmark = pytest.mark.skipif(MAVPROXY is None, reason="MAVProxy is not installed")
 COUNT = len(TABLE)
 
 
 class MavProxy:
     def __init__(self, port: int, cwd):
         env = dict(os.environ, PYTHONUNBUFFERED="1")
-        self.proc = subprocess.Popen(["mavproxy.py", f"--master=udpout:127.0.0.1:{port}", "--no-state"],
+        self.proc = subprocess.Popen([MAVPROXY, f"--master=udpout:127.0.0.1:{port}", "--no-state"],
                                      stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                      env=env, cwd=cwd)
         self.text = ""
