@@ -90,7 +90,7 @@ def params(mp: Console) -> dict[str, float]:
     out = {}
     for name in NAMES:
         mp.send(f"param show {name}")
-        m = mp.expect(rf"^\s*{name}\s+(-?[0-9.e+-]+)", 10.0)
+        m = mp.expect(rf"{name}\s+(-?[0-9.e+-]+)", 10.0)
         out[name] = float(m.group(1))
     return out
 

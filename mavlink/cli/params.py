@@ -160,5 +160,5 @@ def _run(args: argparse.Namespace, target) -> int:
     current = target.fetch()
     changed = {n: v for n, v in known.items() if current.get(n) != v}
     target.set_many(changed)
-    log.warning("%d value(s) changed, %d already as given", len(changed), len(known) - len(changed))
+    log.info("%d value(s) changed, %d already as given", len(changed), len(known) - len(changed))
     return 0

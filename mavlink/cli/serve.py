@@ -94,17 +94,18 @@ def run(args: argparse.Namespace) -> int:
     for name, value in identity_overrides(args).items():
         registry.set(name, value)
     specs = [parse_link(text) for text in (args.mavlink or [DEFAULT_LINK])]
+    texts = list(args.mavlink or [DEFAULT_LINK])
+    for conn in getattr(args, "secure", None) or []:       # a usage error: before opening anything
+        if conn not in texts:
+            raise argtypes.UsageError(f"--secure {conn}: no --mavlink link is spelt like that "
+                                      f"(links: {', '.join(texts)})")
     errors = None
     if args.imu.strip().startswith("sim"):
         from ahrs.sim.errors import ErrorModel
         errors = ErrorModel.named(args.sim_errors, args.seed)
     _, board, sim = open_imu(args.imu, clock, version=args.board, seed=args.seed, errors=errors)
     links = [open_link(spec, clock) for spec in specs]
-    texts = list(args.mavlink or [DEFAULT_LINK])
     for conn in getattr(args, "secure", None) or []:
-        if conn not in texts:
-            raise argtypes.UsageError(f"--secure {conn}: no --mavlink link is spelt like that "
-                                      f"(links: {', '.join(texts)})")
         links[texts.index(conn)].secure = True
     service = build_unit(board, clock, links, registry, UnitOptions(state_dir=state_dir_option(args)))
     if sim is not None:

@@ -1,0 +1,153 @@
+"""Issue 15 part 4: the command line keeps the README's promises. Each test runs the real
+`minimu-ahrs` (python -m mavlink) in a subprocess: exit 2 for every usage error on one line,
+1 for runtime failures, 0 for a clean stop; no traceback, no Python reprs, the user's own paths."""
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+import signal
+import subprocess
+import sys
+
+import pytest
+
+from tests.mavlink.harness import collect, gcs_listening, gcs_port
+
+
+def cli(*args: str, cwd: Path, timeout_s: float = 60.0, config: bool = False, **kw) -> subprocess.CompletedProcess:
+    env = {**os.environ, "HOME": str(cwd), "XDG_CONFIG_HOME": str(cwd / ".config")}
+    env.pop("MINIMU_AHRS_CONFIG", None)
+    head = [] if config else ["--no-config"]
+    return subprocess.run([sys.executable, "-m", "mavlink", *head, *args], cwd=cwd, env=env, capture_output=True,
+                          text=True, timeout=timeout_s, **kw)
+
+
+def one_clean_line(text: str) -> str:
+    lines = [ln for ln in text.splitlines() if ln.strip()]
+    assert len(lines) == 1, text
+    assert "Traceback" not in text and "Errno" not in text and "('" not in text, text
+    return lines[0]
+
+
+@pytest.mark.parametrize("args, option", [
+    (["serve", "--mavlink", "udpout:127.0.0.1"], "--mavlink"),
+    (["serve", "--mavlink", "bogus:1.2.3.4:5"], "--mavlink"),
+    (["serve", "--imu", "foo"], "--imu"),
+    (["serve", "--imu", "sim:v4"], "--imu"),
+    (["serve", "--sysid", "0"], "--sysid"),
+    (["serve", "--sysid", "300"], "--sysid"),
+    (["serve", "--compid", "x"], "--compid"),
+    (["serve", "--secure", "udpin:1.2.3.4:5"], "--secure"),
+    (["params", "--mavlink", "nowhere", "show"], "--mavlink"),
+    (["monitor", "udpin:0.0.0.0"], "CONN"),
+    (["service", "print", "--user", "nosuchuser-i15"], "--user"),
+    (["replay", "--input", "x.csv", "--output", "y.csv", "--set", "AHRS_QF_TAU_ACC=1"], "--set"),
+])
+def test_every_usage_error_exits_2_on_one_line(tmp_path, args, option):
+    (tmp_path / "x.csv").write_text("t,gx,gy,gz,ax,ay,az,mx,my,mz\n0,0,0,0,0,0,9.8,0.2,0,0.4\n")
+    done = cli(*args, cwd=tmp_path)
+    assert done.returncode == 2, done.stderr
+    line = one_clean_line(done.stderr)
+    assert option in line
+
+
+def test_a_bad_config_value_exits_2_naming_file_table_and_key(tmp_path):
+    cfg = tmp_path / "mine.toml"
+    cfg.write_text("[serve]\nmavlink = 14550\n")
+    done = cli("--config", str(cfg), "serve", cwd=tmp_path, config=True)
+    assert done.returncode == 2
+    line = one_clean_line(done.stderr)
+    assert str(cfg) in line and "[serve] mavlink" in line
+
+
+def test_replay_set_lists_the_filter_settings(tmp_path):
+    (tmp_path / "x.csv").write_text("t,gx,gy,gz,ax,ay,az,mx,my,mz\n0,0,0,0,0,0,9.8,0.2,0,0.4\n")
+    done = cli("replay", "--input", "x.csv", "--output", "y.csv", "--set", "tau=1", cwd=tmp_path)
+    assert done.returncode == 2 and "tau_accel_s" in done.stderr and "TypeError" not in done.stderr
+
+
+def test_version(tmp_path):
+    done = cli("--version", cwd=tmp_path)
+    assert done.returncode == 0 and done.stdout.startswith("minimu-ahrs ")
+
+
+def test_quiet_on_a_closed_pipe(tmp_path):
+    env = {**os.environ, "HOME": str(tmp_path)}
+    proc = subprocess.Popen([sys.executable, "-m", "mavlink", "--no-config", "params", "--state-dir", str(tmp_path),
+                             "metadata", "--format", "json"], cwd=tmp_path, env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE)
+    proc.stdout.read(10)
+    proc.stdout.close()                                    # `| head -c 10`
+    err = proc.stderr.read().decode()
+    assert proc.wait(timeout=60) == 0 and "Broken pipe" not in err and "Traceback" not in err, err
+
+
+@pytest.mark.parametrize("content", [b"", b"\xfd\x00\x00\x00"])
+def test_replay_of_a_log_without_samples_fails_and_writes_nothing(tmp_path, content):
+    (tmp_path / "mavproxy.tlog").write_bytes(b"\x00" * 8 + content if content else b"")
+    done = cli("replay", "--input", "mavproxy.tlog", "--output", "out.csv", cwd=tmp_path)
+    assert done.returncode == 1 and "no sensor samples" in done.stderr, done.stderr
+    assert not (tmp_path / "out.csv").exists()
+
+
+def test_errors_name_the_users_file_not_a_temporary(tmp_path):
+    (tmp_path / "x.csv").write_text("t,gx,gy,gz,ax,ay,az,mx,my,mz\n0,0,0,0,0,0,9.8,0.2,0,0.4\n")
+    (tmp_path / "afile").write_text("")
+    done = cli("replay", "--input", "x.csv", "--output", "afile/out.csv", cwd=tmp_path)
+    assert done.returncode == 1
+    assert "afile/out.csv" in done.stderr and ".tmp" not in done.stderr and "Errno" not in done.stderr
+
+
+def test_runtime_failures_exit_1_in_words(tmp_path):
+    serial = cli("serve", "--state-dir", "none", "--mavlink", "/dev/ttyNOPE-i15", cwd=tmp_path)
+    assert serial.returncode == 1
+    assert "cannot open serial port /dev/ttyNOPE-i15: No such file or directory" in serial.stderr
+    assert "Errno" not in serial.stderr
+    bus = cli("serve", "--state-dir", "none", "--imu", "/dev/i2c-97", cwd=tmp_path)
+    assert bus.returncode == 1 and "/dev/i2c-97" in bus.stderr and "address 0x00" not in bus.stderr
+
+
+def test_params_over_mavlink_with_no_unit_says_so_within_seconds(tmp_path):
+    done = cli("params", "--mavlink", "udpin:127.0.0.1:0", "show", cwd=tmp_path, timeout_s=30)
+    assert done.returncode == 1 and "no unit answered" in done.stderr
+
+
+def test_params_show_leaves_a_corrupt_file_as_it_is(tmp_path):
+    (tmp_path / "params.json").write_text("{broken")
+    done = cli("params", "--state-dir", str(tmp_path), "show", cwd=tmp_path)
+    assert done.returncode == 1 and "params.json" in done.stderr and "left as it is" in done.stderr
+    assert (tmp_path / "params.json").read_text() == "{broken" and not list(tmp_path.glob("*.corrupt-*"))
+
+
+def test_a_parm_line_may_end_in_a_comment(tmp_path):
+    (tmp_path / "mine.parm").write_text("AHRS_FILTER 0   # the paper's filter\nMAG_DECL,0.1 # east\n")
+    done = cli("params", "--state-dir", str(tmp_path), "import", "mine.parm", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert json.loads((tmp_path / "params.json").read_text())["params"]["AHRS_FILTER"] == 0
+
+
+def test_serve_logs_normal_events_at_info_keeps_recordings_and_stops_cleanly(tmp_path):
+    (tmp_path / "flight.tlog").write_bytes(b"an older flight")
+    gcs = gcs_listening()
+    env = {**os.environ, "HOME": str(tmp_path)}
+    proc = subprocess.Popen([sys.executable, "-m", "mavlink", "--no-config", "serve", "--state-dir", "none",
+                             "--record", "flight.tlog", "--mavlink", f"udpout:127.0.0.1:{gcs_port(gcs)}"],
+                            cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        assert collect(gcs, "HEARTBEAT", 1, timeout_s=60)
+    finally:
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=30)
+        gcs.close()
+    assert proc.returncode == 0, err
+    assert (tmp_path / "flight-1.tlog").read_bytes() == b"an older flight"
+    assert "kept as flight-1.tlog" in err
+    assert "INFO minimu-ahrs.serve: serving sim" in err and "INFO minimu-ahrs.serve: stopped" in err
+    assert " WARNING " not in err and " ERROR " not in err and "('" not in err, err
+
+
+def test_report_prints_compass_offsets_in_the_parameters_unit():
+    from mavlink.tools.calreport import build_report, samples_from_sim
+    lines = build_report(*samples_from_sim(seed=2, tumble_s=30.0)).summary()
+    assert any(ln.strip().startswith("COMPASS_OFS_X/Y/Z") and "mgauss" in ln for ln in lines), lines
