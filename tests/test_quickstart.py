@@ -1,5 +1,6 @@
-"""The README's quick start, as a new user runs it: a fresh clone, a fresh virtual environment,
-`pip install .`, then `minimu-ahrs serve` streaming to a ground station (here pymavlink).
+"""The README's quick start, as a new user runs it: a fresh clone, its first command literally
+(a virtual environment inside the clone, `pip install .`), then `minimu-ahrs serve` streaming to
+a ground station (here pymavlink).
 
 Slow-ish (a real pip install: about 20 s with a warm pip cache), kept in the default run.
 """
@@ -9,8 +10,8 @@ import os
 import shutil
 import signal
 import subprocess
+import re
 import time
-import venv
 from pathlib import Path
 
 import pytest
@@ -27,18 +28,34 @@ def fresh_copy(dest: Path) -> Path:
     return dest
 
 
+def readme_commands() -> list[str]:
+    """The two commands of the README's quick start, as written."""
+    text = (REPO / "README.md").read_text(encoding="utf-8")
+    quick = text[text.index("## Quick start"):text.index("## Running it")]
+    return re.findall(r"```sh\n(.+?)\n```", quick)
+
+
+def test_the_quick_start_makes_its_own_environment_and_ci_runs_its_test_command():
+    serve, test = readme_commands()
+    assert serve == "python3 -m venv .venv && .venv/bin/pip install . && .venv/bin/minimu-ahrs serve"
+    assert test.startswith("python3 -m venv .venv && .venv/bin/pip install '.[test]'")
+    ci = (REPO / ".ci" / "run").read_text(encoding="utf-8").splitlines()
+    assert test in ci, "`.ci/run` must run the README's test command exactly"
+
+
 @pytest.fixture(scope="module")
 def installed(tmp_path_factory):
+    """The README's first command in a fresh clone, up to its `serve` (run below with a test link)."""
     root = tmp_path_factory.mktemp("quickstart")
     repo = fresh_copy(root / "minimu-ahrs")
-    env_dir = root / "venv"
-    venv.EnvBuilder(with_pip=True).create(env_dir)
-    bin_dir = env_dir / ("Scripts" if os.name == "nt" else "bin")
+    serve = readme_commands()[0]
+    install, _, tail = serve.rpartition(" && ")
+    assert tail == ".venv/bin/minimu-ahrs serve"
     started = time.monotonic()
-    subprocess.run([str(bin_dir / "python"), "-m", "pip", "install", "--quiet", "--disable-pip-version-check",
-                    str(repo)], check=True, timeout=600, cwd=root)
-    print(f"pip install . took {time.monotonic() - started:.1f} s")
-    return bin_dir, root
+    subprocess.run(install.replace("pip install", "pip install --quiet --disable-pip-version-check"),
+                   shell=True, check=True, timeout=600, cwd=repo)
+    print(f"{install} took {time.monotonic() - started:.1f} s")
+    return repo / ".venv" / ("Scripts" if os.name == "nt" else "bin"), root
 
 
 @pytest.mark.slow
