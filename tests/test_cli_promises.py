@@ -12,7 +12,8 @@ import sys
 
 import pytest
 
-from tests.mavlink.harness import collect, gcs_listening, gcs_port
+from tests.support.recv import collect
+from tests.support.unit import gcs_listening, gcs_port
 
 
 def cli(*args: str, cwd: Path, timeout_s: float = 60.0, config: bool = False, **kw) -> subprocess.CompletedProcess:

@@ -11,7 +11,8 @@ import pytest
 
 from ahrs.sim.errors import ErrorModel
 from ahrs.sim.motion import MotionState
-from tests.mavlink.faultrig import GcsRig, of_type, texts
+from tests.support.fakeunit import of_type, texts
+from tests.support.gcsrig import GcsRig
 
 DONE = (M.MAV_RESULT_ACCEPTED, M.MAV_RESULT_FAILED)
 
