@@ -152,7 +152,7 @@ def main(argv=None) -> int:
             for ln in [*mp.log[-(len(seen) + 12):]]:
                 if "AP:" in ln or "COMMAND_ACK" in ln or "Calibration of compass" in ln:
                     print("   ", ln.replace("Mode(0x00000000)> ", "").strip())
-        step("gyro", "gyrocal", r"AP: Gyro calibrat", 60)
+        step("gyro", "gyrocal", r"AP: Gyro (calibrated|calibration FAILED)", 60)
         step("accelerometer, six faces", "accelcal", None, 90, enter_after=5.0)
         step("level trim", "ahrstrim", r"AP: (Trim OK|Level calibration FAILED)", 60)
         step("simple accelerometer", "accelcalsimple", r"AP: Simple accelerometer calibration", 60)
