@@ -132,6 +132,7 @@ def main(argv=None) -> int:
 
         def step(name, command, done, timeout_s, enter_after=None):
             mp.drain()
+            mark = len(mp.log)
             t = time.monotonic()
             mp.send(command)
             if enter_after:
@@ -146,17 +147,18 @@ def main(argv=None) -> int:
                 mp.expect(done, timeout_s)
             dt = time.monotonic() - t
             time.sleep(1.0)
-            seen = [ln for ln in mp.drain() if ln.strip()]
+            mp.drain()
             steps.append((name, dt))
             print(f"\n== {name}: `{command}` {dt:.1f} s")
-            for ln in [*mp.log[-(len(seen) + 12):]]:
+            for ln in mp.log[mark:]:
                 if "AP:" in ln or "COMMAND_ACK" in ln or "Calibration of compass" in ln:
                     print("   ", ln.replace("Mode(0x00000000)> ", "").strip())
         step("gyro", "gyrocal", r"AP: Gyro (calibrated|calibration FAILED)", 60)
         step("accelerometer, six faces", "accelcal", None, 90, enter_after=5.0)
         step("level trim", "ahrstrim", r"AP: (Trim OK|Level calibration FAILED)", 60)
-        step("simple accelerometer", "accelcalsimple", r"AP: Simple accelerometer calibration", 60)
-        step("compass, flat (the paper's)", "long PREFLIGHT_CALIBRATION 0 1", r"AP: Compass (calibrated|\(flat\))", 150)
+        step("simple accelerometer", "accelcalsimple", r"AP: Simple accelerometer calibration (OK|FAILED)", 60)
+        step("compass, flat (the paper's)", "long PREFLIGHT_CALIBRATION 0 1",
+             r"AP: Compass (calibrated \(flat\)|\(flat\) calibration FAILED)", 150)
         step("compass, 3-D fit", "magcal start", r"Calibration of compass 0 (SUCCESS|FAILED)", 240)
         after = params(mp)
         print("\nparameter            before      after   the simulated board's error")

@@ -152,3 +152,32 @@ def test_report_prints_compass_offsets_in_the_parameters_unit():
     from mavlink.tools.calreport import build_report, samples_from_sim
     lines = build_report(*samples_from_sim(seed=2, tumble_s=30.0)).summary()
     assert any(ln.strip().startswith("COMPASS_OFS_X/Y/Z") and "mgauss" in ln for ln in lines), lines
+
+
+def test_a_param_set_that_cannot_be_saved_is_answered_with_the_value_in_force(tmp_path):
+    """Real sockets, real pymavlink: the state directory goes away under a running unit (replaced
+    by a file), so the save fails; the PARAM_SET is undone and answered with the old value."""
+    import shutil
+
+    from pymavlink import mavutil
+
+    from mavlink.unit.compose import UnitOptions
+    from tests.support.recv import recv_match_until
+    from tests.support.unit import running_unit
+    state = tmp_path / "state"
+    state.mkdir()
+    with running_unit(["udpin:127.0.0.1:0"], options=UnitOptions(state_dir=str(state))) as unit:
+        shutil.rmtree(state)
+        state.write_text("not a directory")
+        gcs = mavutil.mavlink_connection(f"udpout:127.0.0.1:{unit.link_port()}", source_system=255,
+                                         source_component=190)
+        try:
+            gcs.mav.heartbeat_send(mavutil.mavlink.MAV_TYPE_GCS, mavutil.mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+            gcs.mav.param_set_send(1, 1, b"MAG_DECL", 0.25, mavutil.mavlink.MAV_PARAM_TYPE_REAL32)
+            echo = recv_match_until(gcs, 10.0, type="PARAM_VALUE", condition=lambda m: m.param_id == "MAG_DECL")
+            said = recv_match_until(gcs, 10.0, type="STATUSTEXT", condition=lambda m: "not changed" in m.text)
+        finally:
+            gcs.close()
+        assert echo.param_value == 0.0
+        assert "MAG_DECL not changed" in said.text
+        assert unit.service.registry.get("MAG_DECL") == 0.0
