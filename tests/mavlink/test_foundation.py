@@ -98,6 +98,8 @@ def test_link_that_cannot_open_is_a_clear_error_and_exit_1(caplog):
     assert "/dev/does-not-exist" in caplog.text
 
 
-def test_bad_link_spelling_is_an_error(caplog):
-    assert main(["serve", "--mavlink", "udpout:nowhere"]) == 1
-    assert "udpout:HOST:PORT" in caplog.text
+def test_bad_link_spelling_is_a_usage_error(capsys):
+    with pytest.raises(SystemExit) as done:             # argparse: exit 2, as the README promises
+        main(["serve", "--mavlink", "udpout:nowhere"])
+    assert done.value.code == 2
+    assert "udpout:HOST:PORT" in capsys.readouterr().err
