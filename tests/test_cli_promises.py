@@ -45,11 +45,20 @@ def one_clean_line(text: str) -> str:
     (["service", "print", "--user", "nosuchuser-i15"], "--user"),
     (["replay", "--input", "x.csv", "--output", "y.csv", "--set", "AHRS_QF_TAU_ACC=1"], "--set"),
 ])
-def test_every_usage_error_exits_2_on_one_line(tmp_path, args, option):
+def test_every_usage_error_exits_2_on_one_line(tmp_path, monkeypatch, capsys, args, option):
+    """In process (the same `main` the console script calls; the subprocess tests below show the
+    console script itself keeps the codes): exit 2, one line on stderr naming the option."""
+    from mavlink.cli import main
     (tmp_path / "x.csv").write_text("t,gx,gy,gz,ax,ay,az,mx,my,mz\n0,0,0,0,0,0,9.8,0.2,0,0.4\n")
-    done = cli(*args, cwd=tmp_path)
-    assert done.returncode == 2, done.stderr
-    line = one_clean_line(done.stderr)
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("HOME", str(tmp_path))
+    try:
+        code = main(["--no-config", *args])
+    except SystemExit as done:                            # argparse's own exit
+        code = done.code
+    assert code == 2, capsys.readouterr().err
+    err = "\n".join(ln for ln in capsys.readouterr().err.splitlines() if " INFO " not in ln)
+    line = one_clean_line(err)
     assert option in line
 
 

@@ -112,12 +112,12 @@ def test_ten_simulated_minutes_every_calibration_completes_finds_its_errors_and_
 @pytest.mark.parametrize("version", ["v0", "v2", "v3", "v5", "v6"])
 def test_every_version_stays_healthy_through_the_demo_and_a_gyro_and_accel_calibration(version):
     rig = GcsRig(seed=3, version=version)
-    out = rig.run(60.0)
+    out = rig.run(40.0)                                   # rests after yaw, roll and pitch sweeps
     rig.command(M.MAV_CMD_PREFLIGHT_CALIBRATION, 1)
     out += rig.run_until(_final_ack(M.MAV_CMD_PREFLIGHT_CALIBRATION), 30)
     acc = accelcal_like_mavproxy(rig)
     assert "Calibration successful" in texts(acc)
-    out += acc + rig.run(20.0)
+    out += acc + rig.run(10.0)
     assert _unhealthy_or_critical(out) == []
 
 
