@@ -173,7 +173,7 @@ class Person:
 
     REACTION_S = (1.0, 2.5)           # how long the person takes to react to a new request
     PLACE_S = 2.5                      # to turn the vehicle onto a side
-    TUMBLE_S = 600.0                   # longer than any compass calibration waits
+    TUMBLE_S = 200.0                   # longer than a compass calibration waits (180 s)
     TUMBLE_PEAK_DPS = 90.0
     TURN_FLAT_DEG, TURN_FLAT_S = 720.0, 60.0
 

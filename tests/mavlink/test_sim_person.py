@@ -80,7 +80,8 @@ def test_ten_simulated_minutes_every_calibration_completes_finds_its_errors_and_
     """MAVProxy's step by step (gyrocal, accelcal, ahrstrim, magcal start/accept, accelcalsimple)
     and the flat compass, inside ten minutes of the default demo: every one succeeds, finds the
     seeded errors, and no health bit drops, no CRITICAL is said, the heartbeat never goes CRITICAL."""
-    rig = GcsRig(seed=1)
+    # Telemetry streams off (HEARTBEAT and SYS_STATUS stay, 1 Hz): ten minutes cost seconds.
+    rig = GcsRig(seed=1, values={"SR_ATTITUDE": 0, "SR_SCALED_IMU": 0, "SR_VFR_HUD": 0})
     truth = ErrorModel.datasheet(1)
     start = rig.run(60.0)
     out = calibrate_everything(rig)

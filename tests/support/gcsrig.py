@@ -12,9 +12,11 @@ from tests.support.fakeunit import Rig, texts
 
 
 class GcsRig(Rig):
-    def __init__(self, seed: int = 0, version: str = "v1", errors: ErrorModel | None = None):
+    def __init__(self, seed: int = 0, version: str = "v1", errors: ErrorModel | None = None,
+                 values: dict[str, float] | None = None):
+        from params.registry import Registry
         super().__init__(seed=seed, errors=errors if errors is not None else ErrorModel.datasheet(seed),
-                         version=version)
+                         version=version, registry=Registry(values=values or {}))
         self.person = Person(self.sim.operator(), seed=seed)
         self.service.calibrator.prompt_listeners.append(self.person.on_prompt)
         self.gcs = M.MAVLink(None, srcSystem=255, srcComponent=190)
