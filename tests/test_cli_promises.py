@@ -190,3 +190,39 @@ def test_a_param_set_that_cannot_be_saved_is_answered_with_the_value_in_force(tm
         assert echo.param_value == 0.0
         assert "MAG_DECL not changed" in said.text
         assert unit.service.registry.get("MAG_DECL") == 0.0
+
+
+def test_serve_on_the_simulated_board_calibrates_from_pymavlink(tmp_path):
+    """The README's `serve` (default simulated board with its person), pymavlink on real UDP:
+    gyro and level calibrations are accepted and the gyro offsets are the board's bias."""
+    import math
+
+    from pymavlink import mavutil
+
+    from ahrs.sim.errors import ErrorModel
+    from tests.support.recv import recv_match_until
+    gcs = gcs_listening()
+    env = {**os.environ, "HOME": str(tmp_path)}
+    proc = subprocess.Popen([sys.executable, "-m", "mavlink", "--no-config", "serve", "--seed", "3",
+                             "--state-dir", str(tmp_path), "--mavlink", f"udpout:127.0.0.1:{gcs_port(gcs)}"],
+                            cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    cal = mavutil.mavlink.MAV_CMD_PREFLIGHT_CALIBRATION
+    try:
+        first = recv_match_until(gcs, 60.0, type="ATTITUDE")
+        assert abs(first.roll) < 0.5                                # not upside down
+        results = {}
+        for name, params in (("gyro", (1, 0, 0, 0, 0, 0, 0)), ("level", (0, 0, 0, 0, 2, 0, 0))):
+            gcs.mav.command_long_send(1, 1, cal, 0, *params)
+            ack = recv_match_until(gcs, 40.0, type="COMMAND_ACK",
+                                   condition=lambda m: m.command == cal and m.result != mavutil.mavlink.MAV_RESULT_IN_PROGRESS)
+            results[name] = ack.result
+        gcs.mav.param_request_read_send(1, 1, b"INS_GYROFFS_X", -1)
+        ofs = recv_match_until(gcs, 10.0, type="PARAM_VALUE", condition=lambda m: m.param_id == "INS_GYROFFS_X")
+    finally:
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=30)
+        gcs.close()
+    assert results == {"gyro": 0, "level": 0}, err
+    assert math.degrees(ofs.param_value) == pytest.approx(math.degrees(ErrorModel.datasheet(3).gyro.bias_rad_s[0]),
+                                                          abs=0.1)
+    assert proc.returncode == 0 and " ERROR " not in err

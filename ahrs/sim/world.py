@@ -40,7 +40,7 @@ class World:
         self.temperature_profile: Callable[[float], float] | None = None
         self._rng = np.random.default_rng(seed)
         self._walk: Vec3 = (0.0, 0.0, 0.0)
-        self._walk_t_s = 0.0
+        self._walk_t_s = epoch_s        # the bias walks from the start, not from clock time 0
 
     def truth(self, t_s: float) -> MotionState:
         """The truth at clock time `t_s`."""
