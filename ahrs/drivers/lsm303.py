@@ -17,8 +17,8 @@ from enum import IntEnum
 
 from ..bus import I2CBus
 from ..clock import Clock
-from ..types import AccelSample, MagSample
-from .base import G_M_S2, SensorHealth, Settle, StatusXyzSensor, check_choice, write_registers
+from ..types import MagSample
+from .base import G_M_S2, SensorHealth, Settle, StatusXyzAccel, check_choice, write_registers
 
 MAG_OVERFLOW = -4096
 
@@ -82,6 +82,7 @@ DLH_MAG_GAIN = {1.3: (0b001, 1055, 950), 1.9: (0b010, 795, 710), 2.5: (0b011, 63
                 4.0: (0b100, 430, 385), 4.7: (0b101, 375, 335), 5.6: (0b110, 320, 285),
                 8.1: (0b111, 230, 205)}
 MAG_SR_RDY = 0x01
+MAG_SR_LOCK = 0x02                 # some but not all six data registers read: locked (§2.2)
 MAG_MR_CONTINUOUS = 0b00
 
 ACCEL_CHIPS = ("LSM303DLH", "LSM303DLM", "LSM303DLHC")
@@ -156,9 +157,12 @@ class MagConfig:
         return (1.0 / xy, 1.0 / xy, 1.0 / z)
 
 
-class Lsm303Accel(StatusXyzSensor):
+class Lsm303Accel(StatusXyzAccel):
+    """Left-justified words: the arithmetic value already carries the 12 bits × 16, so the scale
+    is per register LSB (AccelConfig.m_s2_per_lsb)."""
     STATUS_REG = AccelReg.STATUS_REG_A
     READY_MASK = ACCEL_STATUS_ZYXDA
+    OVERRUN_MASK = ACCEL_STATUS_ZYXOR
     CLIP = ACCEL_CLIP
 
     def __init__(self, bus: I2CBus, addr: int, clock: Clock, config: AccelConfig = AccelConfig()):
@@ -166,16 +170,6 @@ class Lsm303Accel(StatusXyzSensor):
 
     def registers(self) -> list[tuple[int, int]]:
         return self.config.registers()               # last: CTRL_REG1_A (Pololu's order, §2.3)
-
-    def read(self) -> AccelSample | None:
-        got = self._read_raw()
-        if got is None:
-            return None
-        status, raw = got
-        # Left-justified: the arithmetic value of the word already carries the 12 bits × 16.
-        s = self._scale
-        return AccelSample(self.clock.now_s(), (raw[0] * s, raw[1] * s, raw[2] * s), raw,
-                           overrun=bool(status & ACCEL_STATUS_ZYXOR))
 
 
 class Lsm303Mag:
@@ -195,7 +189,14 @@ class Lsm303Mag:
         return self.bus.read(self.addr, MagReg.MR_REG_M, 1)[0] == MAG_MR_CONTINUOUS
 
     def read(self) -> MagSample | None:
-        if not self.bus.read(self.addr, MagReg.SR_REG_M, 1)[0] & MAG_SR_RDY:
+        sr = self.bus.read(self.addr, MagReg.SR_REG_M, 1)[0]
+        if sr & MAG_SR_LOCK and not sr & MAG_SR_RDY:
+            # A read cut short (a bus error mid-burst, another master) left the data registers
+            # locked: no new sample would ever come. Reading all six releases them.
+            self.bus.read(self.addr, MagReg.OUT_X_H_M, 6)
+            self.health.unlocked += 1
+            return None
+        if not sr & MAG_SR_RDY:
             return None
         # All six data bytes in one burst (SR LOCK, §2.2); no MSB flag needed (§5.1).
         a, b, c = struct.unpack(">3h", self.bus.read(self.addr, MagReg.OUT_X_H_M, 6))

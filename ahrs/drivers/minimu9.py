@@ -1,10 +1,9 @@
 """MinIMU-9 board detection (v0–v6) and the board object the service reads.
 
 Detection decides by WHO_AM_I values (and the DLH's "H43" ID registers), never by an ACK alone
-(reference/minimu9.md §1.3). Every version is configured to the nearest equivalent of the paper's
-settings (SPEC §1); v1 is byte-exact to the paper (reference §2.3, §3.2) apart from the gyro FIFO
-(issue 3: stream mode so no gyro sample is lost). `VERSION_CONFIGS` is the one place those
-choices live. Must not import `ahrs.sim`, `mavlink` or `params`.
+(reference/minimu9.md §1.3). `CONFIG_TABLES` is the one place the configuration choices live, one
+table of profiles per version: `default` (BDU on, gyro FIFO on) and `paper` (the paper's exact
+bytes on v1, SPEC §1's nearest equivalent elsewhere). Must not import `ahrs.sim`, `mavlink` or `params`.
 """
 from __future__ import annotations
 
@@ -65,25 +64,60 @@ class BoardConfig:
     mag: Any
 
 
+# Configuration profiles, one table per version: profile name -> BoardConfig. `default` is what
+# `open_board` uses unless told otherwise; `paper` keeps the paper's choices (SPEC §1: 100 Hz
+# 2000 dps gyro, 400 Hz ±2 g accelerometer, 220 Hz ±5.6 G magnetometer, "continuous update"
+# BDU=0, no FIFO): on v1 exactly the paper's bytes (reference §2.3, §3.2), elsewhere the nearest
+# equivalent. `default` differs from it only where the silicon demands (issue 16): BDU=1 wherever
+# the chip has it (a burst can otherwise pair bytes of two samples, §8.6) and the gyro FIFO on
+# (no sample lost to a late reader, §3.4). Issue 18 chooses accuracy-driven defaults here.
+_LSM303D_PAPER = lsm303d.Lsm303dConfig(bdu=False)
 _LSM303D = lsm303d.Lsm303dConfig()
-# The nearest equivalent of SPEC §1 on every version. v1 is the paper's; the others use BDU=1
-# (the paper's "continuous update" exists to be exact on v1 only; elsewhere no torn samples).
-VERSION_CONFIGS: dict[str, BoardConfig] = {
-    "v0": BoardConfig(l3g.L3gConfig(100, 2000, bdu=True, chip="L3G4200D"),
-                      lsm303.AccelConfig(400, 2, bdu=True, chip="LSM303DLH"),
-                      lsm303.MagConfig(75, 5.6, chip="LSM303DLH")),          # no 220 Hz on the DLH (§2.3)
-    "v1": BoardConfig(l3g.L3gConfig(100, 2000, bdu=False, chip="L3G4200D"),
-                      lsm303.AccelConfig(400, 2, bdu=False, chip="LSM303DLM"),
-                      lsm303.MagConfig(220, 5.6, chip="LSM303DLM")),
-    "v2": BoardConfig(l3g.L3gConfig(95, 2000, bdu=True, chip="L3GD20"),
-                      lsm303.AccelConfig(400, 2, bdu=True, chip="LSM303DLHC"),
-                      lsm303.MagConfig(220, 5.6, chip="LSM303DLHC")),
-    "v3": BoardConfig(l3g.L3gConfig(100, 2000, bdu=True, chip="L3GD20H"), _LSM303D, _LSM303D),
-    "v5": BoardConfig(lsm6.Lsm6GyroConfig(104, 2000, chip="LSM6DS33"),
-                      lsm6.Lsm6AccelConfig(416, 2, chip="LSM6DS33"), lis3mdl.Lis3mdlConfig()),
-    "v6": BoardConfig(lsm6.Lsm6GyroConfig(104, 2000, chip="LSM6DSO"),
-                      lsm6.Lsm6AccelConfig(417, 2, chip="LSM6DSO"), lis3mdl.Lis3mdlConfig()),
+PROFILES = ("default", "paper")
+DEFAULT_PROFILE = "default"
+CONFIG_TABLES: dict[str, dict[str, BoardConfig]] = {
+    "v0": {"default": BoardConfig(l3g.L3gConfig(100, 2000, bdu=True, chip="L3G4200D"),
+                                  lsm303.AccelConfig(400, 2, bdu=True, chip="LSM303DLH"),
+                                  lsm303.MagConfig(75, 5.6, chip="LSM303DLH")),    # no 220 Hz on the DLH (§2.3)
+           "paper": BoardConfig(l3g.L3gConfig(100, 2000, bdu=False, fifo=False, chip="L3G4200D"),
+                                lsm303.AccelConfig(400, 2, bdu=False, chip="LSM303DLH"),
+                                lsm303.MagConfig(75, 5.6, chip="LSM303DLH"))},
+    "v1": {"default": BoardConfig(l3g.L3gConfig(100, 2000, bdu=True, chip="L3G4200D"),
+                                  lsm303.AccelConfig(400, 2, bdu=True, chip="LSM303DLM"),
+                                  lsm303.MagConfig(220, 5.6, chip="LSM303DLM")),
+           "paper": BoardConfig(l3g.L3gConfig(100, 2000, bdu=False, fifo=False, chip="L3G4200D"),
+                                lsm303.AccelConfig(400, 2, bdu=False, chip="LSM303DLM"),
+                                lsm303.MagConfig(220, 5.6, chip="LSM303DLM"))},
+    "v2": {"default": BoardConfig(l3g.L3gConfig(95, 2000, bdu=True, chip="L3GD20"),
+                                  lsm303.AccelConfig(400, 2, bdu=True, chip="LSM303DLHC"),
+                                  lsm303.MagConfig(220, 5.6, chip="LSM303DLHC")),
+           "paper": BoardConfig(l3g.L3gConfig(95, 2000, bdu=False, fifo=False, chip="L3GD20"),
+                                lsm303.AccelConfig(400, 2, bdu=False, chip="LSM303DLHC"),
+                                lsm303.MagConfig(220, 5.6, chip="LSM303DLHC"))},
+    "v3": {"default": BoardConfig(l3g.L3gConfig(100, 2000, bdu=True, chip="L3GD20H"), _LSM303D, _LSM303D),
+           "paper": BoardConfig(l3g.L3gConfig(100, 2000, bdu=False, fifo=False, chip="L3GD20H"),
+                                _LSM303D_PAPER, _LSM303D_PAPER)},
+    "v5": {"default": BoardConfig(lsm6.Lsm6GyroConfig(104, 2000, chip="LSM6DS33"),
+                                  lsm6.Lsm6AccelConfig(416, 2, chip="LSM6DS33"), lis3mdl.Lis3mdlConfig()),
+           "paper": BoardConfig(lsm6.Lsm6GyroConfig(104, 2000, chip="LSM6DS33", fifo=False, bdu=False),
+                                lsm6.Lsm6AccelConfig(416, 2, chip="LSM6DS33", bdu=False),
+                                lis3mdl.Lis3mdlConfig(bdu=False))},
+    "v6": {"default": BoardConfig(lsm6.Lsm6GyroConfig(104, 2000, chip="LSM6DSO"),
+                                  lsm6.Lsm6AccelConfig(417, 2, chip="LSM6DSO"), lis3mdl.Lis3mdlConfig()),
+           "paper": BoardConfig(lsm6.Lsm6GyroConfig(104, 2000, chip="LSM6DSO", fifo=False, bdu=False),
+                                lsm6.Lsm6AccelConfig(417, 2, chip="LSM6DSO", bdu=False),
+                                lis3mdl.Lis3mdlConfig(bdu=False))},
 }
+VERSION_CONFIGS: dict[str, BoardConfig] = {v: t[DEFAULT_PROFILE] for v, t in CONFIG_TABLES.items()}
+
+
+def board_config(version: str, profile: str = DEFAULT_PROFILE) -> BoardConfig:
+    """The configuration of `profile` ("default" or "paper") for board `version`."""
+    if version not in CONFIG_TABLES:
+        raise ValueError(f"unknown MinIMU-9 version {version!r}; choose one of {', '.join(CONFIG_TABLES)}")
+    if profile not in CONFIG_TABLES[version]:
+        raise ValueError(f"unknown configuration profile {profile!r}; choose one of {', '.join(PROFILES)}")
+    return CONFIG_TABLES[version][profile]
 
 
 @dataclass
@@ -282,24 +316,36 @@ def _mag_driver(bus, clock, chip, addr, cfg):
     return (lsm303d.Lsm303dMag if chip == "LSM303D" else lis3mdl.Lis3mdlMag)(bus, addr, clock, cfg)
 
 
+CHECK_PERIOD_S = 0.25        # each chip's configuration is read back this often (silent resets)
+QUIET_PERIODS = 4            # ... and at once when a sensor has been silent for this many periods
+
+
 class MinImu9:
     """The three sensors of one board; `read_*` return only new data.
 
-    A BusError from a read reaches the caller unchanged; the next read of that sensor first
-    checks that the chip still holds its configuration and writes it again if it was reset
-    (a board that lost power comes back powered down, §8.3). `health` carries the per-sensor
-    flags (saturated or stuck axes, reconfigurations).
+    A chip can lose its configuration without any bus error (a brown-out puts it back in its
+    power-on state, powered down: §8.3). So every sensor's chip is checked by reading back the
+    register its configuration ends with: every CHECK_PERIOD_S, at once when the sensor has been
+    silent for QUIET_PERIODS sample periods, and on the first read after a BusError. A chip found
+    reset is configured again *whole*: on v3 (LSM303D) and v5/v6 (LSM6) one chip does two jobs,
+    and both halves lost their settings. `health` carries the per-sensor flags (saturated or stuck
+    axes, reconfigurations and when the last one was).
     """
 
     SENSORS = ("gyro", "accel", "mag")
 
-    def __init__(self, bus: I2CBus, clock: Clock, info: BoardInfo, config: BoardConfig | None = None):
-        self.bus, self.info = bus, info
-        self.config = config or VERSION_CONFIGS[info.version]
+    def __init__(self, bus: I2CBus, clock: Clock, info: BoardInfo, config: BoardConfig | None = None,
+                 profile: str = DEFAULT_PROFILE):
+        self.bus, self.info, self.clock = bus, info, clock
+        self.config = config or board_config(info.version, profile)
         self.gyro = _gyro_driver(bus, clock, *info.gyro, self.config.gyro)
         self.accel = _accel_driver(bus, clock, *info.accel, self.config.accel)
         self.mag = _mag_driver(bus, clock, *info.mag, self.config.mag)
         self._suspect = dict.fromkeys(self.SENSORS, False)
+        self._checked_s = dict.fromkeys(self.SENSORS, clock.now_s())
+        self._data_s = dict.fromkeys(self.SENSORS, clock.now_s())
+        # sensors sharing one chip (one I2C address): reconfigured together
+        self._chip_of = {name: getattr(info, name)[1] for name in self.SENSORS}
 
     @property
     def rates_hz(self) -> dict[str, float]:
@@ -309,6 +355,15 @@ class MinImu9:
         return {"gyro": float(c.gyro.odr_hz), "accel": float(accel_hz), "mag": float(mag_hz)}
 
     @property
+    def gyro_period_s(self) -> float:
+        """The gyro's sample period as measured on line (timing.py); nominal until measured."""
+        return self.gyro.timing.period_s
+
+    @property
+    def gyro_period_measured(self) -> bool:
+        return self.gyro.timing.warmed_up
+
+    @property
     def health(self) -> dict[str, SensorHealth]:
         return {"gyro": self.gyro.health, "accel": self.accel.health, "mag": self.mag.health}
 
@@ -316,20 +371,49 @@ class MinImu9:
         self.accel.configure()
         self.mag.configure()
         self.gyro.configure()
+        now = self.clock.now_s()
         self._suspect = dict.fromkeys(self.SENSORS, False)
+        self._checked_s = dict.fromkeys(self.SENSORS, now)
+        self._data_s = dict.fromkeys(self.SENSORS, now)
+
+    def _chip_sensors(self, name: str) -> list[str]:
+        return [n for n in self.SENSORS if self._chip_of[n] == self._chip_of[name]]
+
+    def _reconfigure_chip(self, name: str, now_s: float) -> None:
+        names = self._chip_sensors(name)
+        silent = not any(self._suspect[n] for n in names)
+        log.warning("%s chip at 0x%02X lost its configuration (%s); configuring it again",
+                    "/".join(names), self._chip_of[name], self.info.describe())
+        for n in names:
+            drv = getattr(self, n)
+            drv.configure()
+            drv.health.reconfigured += 1
+            drv.health.reconfigured_at_s = now_s
+            if silent:
+                drv.health.silent_reset_at_s = now_s
+            self._checked_s[n] = self._data_s[n] = now_s
+
+    def _check_due(self, name: str, now_s: float) -> bool:
+        if self._suspect[name] or now_s - self._checked_s[name] >= CHECK_PERIOD_S:
+            return True
+        quiet_s = QUIET_PERIODS / self.rates_hz[name]
+        return now_s - self._data_s[name] >= quiet_s and now_s - self._checked_s[name] >= quiet_s
 
     def _guarded(self, name: str, driver, read: Callable[[], Any]) -> Any:
-        if self._suspect[name]:
-            if not driver.is_configured():
-                log.warning("%s %s lost its configuration; configuring it again", name, self.info.describe())
-                driver.configure()
-                driver.health.reconfigured += 1
-            self._suspect[name] = False
+        now = self.clock.now_s()
         try:
-            return read()
+            if self._check_due(name, now):
+                self._checked_s[name] = now
+                if not driver.is_configured():
+                    self._reconfigure_chip(name, now)
+                self._suspect[name] = False
+            got = read()
         except BusError:
             self._suspect[name] = True
             raise
+        if got:
+            self._data_s[name] = now
+        return got
 
     def read_gyro(self) -> list[GyroSample]:
         return self._guarded("gyro", self.gyro, self.gyro.read)
@@ -342,8 +426,11 @@ class MinImu9:
 
 
 def open_board(bus: I2CBus, clock: Clock, version: str | None = None,
-               config: BoardConfig | None = None) -> MinImu9:
-    """Detect (or, with `version`, assume) the board on `bus`, configure it and return it."""
-    board = MinImu9(bus, clock, detect(bus, version), config)
+               config: BoardConfig | None = None, profile: str = DEFAULT_PROFILE) -> MinImu9:
+    """Detect (or, with `version`, assume) the board on `bus`, configure it and return it;
+    `config` (a BoardConfig) or `profile` (a CONFIG_TABLES profile name) chooses the bytes."""
+    if profile not in PROFILES:
+        raise ValueError(f"unknown configuration profile {profile!r}; choose one of {', '.join(PROFILES)}")
+    board = MinImu9(bus, clock, detect(bus, version), config, profile)
     board.configure()
     return board

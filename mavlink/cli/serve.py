@@ -7,6 +7,7 @@ import signal
 import threading
 
 from ahrs.clock import MonotonicClock
+from ahrs.drivers.minimu9 import DEFAULT_PROFILE, PROFILES
 from ahrs.imu_source import SPEC_HELP, open_imu
 from mavlink.cli import argtypes
 from mavlink.protocol.identity import Profile
@@ -34,6 +35,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="the simulated board's sensor errors (with --imu sim): typical (default: seeded "
                         "offsets, scale, misalignment, hard and soft iron, gyro bias and noise at datasheet "
                         "levels, so each calibration finds something) or none (a perfect, noise-free board)")
+    p.add_argument("--chips", choices=PROFILES, default=DEFAULT_PROFILE,
+                   help="the chips' configuration: 'default' (block data update on, gyro FIFO on) or "
+                        "'paper' (the paper's exact register bytes on v1: continuous update, no FIFO)")
     p.add_argument("--profile", choices=[p.name.lower() for p in Profile],
                    help="identity (parameter MAV_PROFILE): standalone vehicle at compid 1 (default), "
                         "peripheral beside a flight controller (compid 200, autopilot INVALID), or "
@@ -103,7 +107,8 @@ def run(args: argparse.Namespace) -> int:
     if args.imu.strip().startswith("sim"):
         from ahrs.sim.errors import ErrorModel
         errors = ErrorModel.named(args.sim_errors, args.seed)
-    _, board, sim = open_imu(args.imu, clock, version=args.board, seed=args.seed, errors=errors)
+    _, board, sim = open_imu(args.imu, clock, version=args.board, seed=args.seed, errors=errors,
+                             profile=args.chips)
     links = [open_link(spec, clock) for spec in specs]
     for conn in getattr(args, "secure", None) or []:
         links[texts.index(conn)].secure = True

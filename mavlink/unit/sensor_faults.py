@@ -15,6 +15,9 @@ saturated and stuck sensors (issue 9 "Faults"; reference/mavlink.md §2.4).
                its whole length instead of flapping it at the poll rate, and one stray NACK is
                not news;
     saturated  an axis at the clip value of its range for SATURATED_S without a break;
+    reset      the chip lost its configuration without a bus error (a brown-out) and the driver
+               configured it again (ahrs.drivers.minimu9 checks every chip's configuration):
+               unhealthy for RESET_HOLD_S after that, while the chip settles;
     stuck      an axis that repeats one count for longer than its own noise makes believable:
                the noise is measured from second differences of the raw counts (x[k] − 2x[k−1] +
                x[k−2]: smooth motion cancels, white noise of σ gives 6σ²), in LSB steps (the
@@ -46,6 +49,7 @@ NOISE_WINDOW = 64                 # samples of second differences behind each no
 STUCK_SAMPLES = 32                # a repeat shorter than this is never judged
 STUCK_FALSE_ALARM = 1e-12         # chance that noise of the measured σ repeats this long
 MIN_NOISE_LSB = 0.5               # below this σ a repeating count is normal: not judged
+RESET_HOLD_S = 1.0
 
 
 @dataclass
@@ -213,6 +217,10 @@ def install(service) -> BackoffBoard:
             w = watches[name]
             if board.flaky(name, now):
                 return "reads failing (backing off)"
+            drv = board.health.get(name) if hasattr(board, "health") else None
+            reset_s = getattr(drv, "silent_reset_at_s", None)
+            if reset_s is not None and now - reset_s < RESET_HOLD_S:
+                return "chip reset, configured again"
             if w.saturated_for(now) >= SATURATED_S:
                 return f"axis saturated for {w.saturated_for(now):.1f} s"
             stuck = w.stuck_axes()

@@ -13,7 +13,7 @@ import pytest
 from ahrs import quat
 from ahrs.clock import FakeClock
 from ahrs.drivers import l3g, lsm6
-from ahrs.drivers.minimu9 import VERSION_CONFIGS, open_board
+from ahrs.drivers.minimu9 import PROFILES, board_config, open_board
 from ahrs.sim.board import VERSIONS, SimBoard
 from ahrs.sim.errors import ErrorModel, GyroErrors
 from ahrs.sim.motion import Still
@@ -26,9 +26,9 @@ RATE = (0.35, -0.61, 1.17)
 
 # Expected configuration bytes per version: (address, register) -> value after configure().
 EXPECTED = {
-    "v1": {(0x18, 0x20): 0x37, (0x18, 0x21): 0x00, (0x18, 0x22): 0x00, (0x18, 0x23): 0x00, (0x18, 0x24): 0x00,
+    "v1": {(0x18, 0x20): 0x37, (0x18, 0x21): 0x00, (0x18, 0x22): 0x00, (0x18, 0x23): 0x80, (0x18, 0x24): 0x00,
            (0x1E, 0x00): 0x1C, (0x1E, 0x01): 0xC0, (0x1E, 0x02): 0x00,
-           (0x69, 0x20): 0x0F, (0x69, 0x21): 0x00, (0x69, 0x22): 0x00, (0x69, 0x23): 0x20,
+           (0x69, 0x20): 0x0F, (0x69, 0x21): 0x00, (0x69, 0x22): 0x00, (0x69, 0x23): 0xA0,
            (0x69, 0x24): 0x40, (0x69, 0x2E): 0x50},
     "v0": {(0x18, 0x20): 0x37, (0x18, 0x23): 0x80, (0x1E, 0x00): 0x18, (0x1E, 0x01): 0xC0, (0x1E, 0x02): 0x00,
            (0x69, 0x20): 0x0F, (0x69, 0x23): 0xA0, (0x69, 0x24): 0x40, (0x69, 0x2E): 0x50},
@@ -38,8 +38,10 @@ EXPECTED = {
            (0x1D, 0x1F): 0x00, (0x1D, 0x20): 0x8F, (0x1D, 0x21): 0x00, (0x1D, 0x22): 0x00, (0x1D, 0x23): 0x00,
            (0x1D, 0x24): 0x74, (0x1D, 0x25): 0x40, (0x1D, 0x26): 0x00},
     "v5": {(0x6B, 0x10): 0x60, (0x6B, 0x11): 0x4C, (0x6B, 0x12): 0x44, (0x6B, 0x16): 0x00,
+           (0x6B, 0x08): 0x08, (0x6B, 0x0A): 0x26,
            (0x1E, 0x20): 0x62, (0x1E, 0x21): 0x20, (0x1E, 0x22): 0x00, (0x1E, 0x23): 0x0C, (0x1E, 0x24): 0x40},
     "v6": {(0x6B, 0x10): 0x60, (0x6B, 0x11): 0x4C, (0x6B, 0x12): 0x44, (0x6B, 0x16): 0x00,
+           (0x6B, 0x09): 0x40, (0x6B, 0x0A): 0x06,
            (0x1E, 0x20): 0x62, (0x1E, 0x21): 0x20, (0x1E, 0x22): 0x00, (0x1E, 0x23): 0x0C, (0x1E, 0x24): 0x40},
 }
 
@@ -66,15 +68,38 @@ def test_configuration_registers_hold_exactly_the_intended_bytes(version):
         assert sim.chips[addr].regs[reg] == value, f"{version} 0x{addr:02X} reg 0x{reg:02X}"
 
 
-def test_v1_is_the_papers_configuration():
-    """SPEC §1 / reference §2.3, §3.2: 400 Hz normal ±2 g, 220 Hz ±5.6 G continuous, 100 Hz 2000 dps."""
-    cfg = VERSION_CONFIGS["v1"]
+# The paper's exact bytes (SPEC §1; reference §2.3 accelerometer/magnetometer, §3.2 gyro).
+PAPER_V1 = {(0x18, 0x20): 0x37, (0x18, 0x21): 0x00, (0x18, 0x22): 0x00, (0x18, 0x23): 0x00, (0x18, 0x24): 0x00,
+            (0x1E, 0x00): 0x1C, (0x1E, 0x01): 0xC0, (0x1E, 0x02): 0x00,
+            (0x69, 0x20): 0x0F, (0x69, 0x21): 0x00, (0x69, 0x22): 0x00, (0x69, 0x23): 0x20,
+            (0x69, 0x24): 0x00, (0x69, 0x2E): 0x00}
+
+
+def test_v1_paper_profile_writes_exactly_the_papers_bytes():
+    """SPEC §1 / reference §2.3, §3.2: 400 Hz normal ±2 g, 220 Hz ±5.6 G continuous, 100 Hz 2000 dps,
+    continuous update (BDU=0), FIFO bypass: selectable as the `paper` profile."""
+    clock = FakeClock(10.0)
+    sim = SimBoard(clock, Still(POSE), version="v1")
+    open_board(sim.bus, clock, profile="paper")
+    for (addr, reg), value in PAPER_V1.items():
+        assert sim.chips[addr].regs[reg] == value, f"0x{addr:02X} reg 0x{reg:02X}"
+    cfg = board_config("v1", "paper")
     assert (cfg.accel.odr_hz, cfg.accel.range_g, cfg.accel.bdu) == (400, 2, False)
     assert (cfg.mag.odr_hz, cfg.mag.range_gauss) == (220, 5.6)
-    assert (cfg.gyro.odr_hz, cfg.gyro.range_dps, cfg.gyro.bdu) == (100, 2000, False)
-    paper_gyro = dict(l3g.L3gConfig(fifo=False).registers())
-    assert paper_gyro[l3g.Reg.CTRL_REG1] == 0x0F and paper_gyro[l3g.Reg.CTRL_REG4] == 0x20
-    assert paper_gyro[l3g.Reg.CTRL_REG5] == 0x00 and paper_gyro[l3g.Reg.FIFO_CTRL_REG] == 0x00
+    assert (cfg.gyro.odr_hz, cfg.gyro.range_dps, cfg.gyro.bdu, cfg.gyro.fifo) == (100, 2000, False, False)
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+def test_every_profile_configures_and_reads(version):
+    for profile in PROFILES:
+        clock = FakeClock(10.0)
+        sim = SimBoard(clock, Still(POSE), version=version)
+        board = open_board(sim.bus, clock, profile=profile)
+        settle(clock, board)
+        clock.advance(0.05)
+        assert board.read_gyro() and board.read_accel() and board.read_mag(), profile
+    with pytest.raises(ValueError):
+        board_config(version, "fastest")
 
 
 @pytest.mark.parametrize("version", VERSIONS)
@@ -137,9 +162,10 @@ def test_gyro_fifo_returns_every_sample_when_the_reader_is_late(version):
     clock, sim, board = make(version, errors=ErrorModel(gyro=GyroErrors(bias_rad_s=RATE)))
     settle(clock, board)
     odr = board.rates_hz["gyro"]
+    true_hz = sim.true_odr_hz("gyro")           # the L3GD20H's "100 Hz" is 94.7 Hz
     clock.advance(0.2)                          # about 20 samples, well inside the 32-deep FIFO
     samples = board.read_gyro()
-    assert len(samples) == math.floor(0.2 * odr + 1e-9) or len(samples) == math.ceil(0.2 * odr)
+    assert len(samples) in (math.floor(0.2 * true_hz + 1e-9), math.ceil(0.2 * true_hz))
     ts = [s.t_s for s in samples]
     assert ts[-1] == clock.now_s()
     assert all(b - a == pytest.approx(1.0 / odr) for a, b in zip(ts, ts[1:]))
@@ -167,7 +193,7 @@ def test_gyro_fifo_samples_follow_the_truth_in_order():
     clock.advance(0.25)
     samples = board.read_gyro()
     lsb = board.config.gyro.rad_s_per_lsb
-    assert len(samples) == 25
+    assert len(samples) in (24, 25)             # 25 periods; the chip's 10 ms turn-on sets the phase
     for s in samples:
         truth = sim.world.truth(s.t_s).omega_sensor_rad_s
         assert all(abs(s.rate_rad_s[i] - truth[i]) <= lsb / 2 + 1e-9 for i in range(3))
