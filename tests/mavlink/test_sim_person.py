@@ -202,3 +202,16 @@ def test_a_new_calibration_replaces_an_accelcal_waiting_for_the_user():
     out = rig.run_until(_final_ack(M.MAV_CMD_PREFLIGHT_CALIBRATION), 30)
     assert "Calibration cancelled: another one was asked for" in texts(out)
     assert _result(out, M.MAV_CMD_PREFLIGHT_CALIBRATION) == M.MAV_RESULT_ACCEPTED
+
+
+def test_a_level_calibration_started_while_the_board_lies_on_its_back_waits_for_it_to_be_put_level():
+    rig = _quiet_rig(10)
+    rig.service.calibrator.prompt_listeners.clear()          # the person is slow today: placed by hand below
+    rig.sim.operator().place("z_down", duration_s=1.0)
+    rig.run(3.0)
+    rig.command(M.MAV_CMD_PREFLIGHT_CALIBRATION, 0, 0, 0, 0, 2)   # ahrstrim
+    out = rig.run(3.0)
+    rig.sim.operator().place("z_up", duration_s=2.0)
+    out += rig.run_until(_final_ack(M.MAV_CMD_PREFLIGHT_CALIBRATION), 30)
+    assert _result(out, M.MAV_CMD_PREFLIGHT_CALIBRATION) == M.MAV_RESULT_ACCEPTED, texts(out)
+    assert any(t.startswith("Level: tilt") for t in texts(out)), texts(out)   # said why it waited

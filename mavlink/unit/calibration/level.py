@@ -37,6 +37,7 @@ class LevelFlow(SessionFlow):
     kind, title = "level", "Level"
     prompt_action = prompt.HOLD_LEVEL
     guard_still = True
+    wait_for_placing = True
     start_text = "Level calibration: keep the vehicle level and still"
 
     def __init__(self, cal, request):
@@ -74,6 +75,7 @@ class SimpleAccelFlow(SessionFlow):
     kind, title = "accel", "Simple accelerometer"
     prompt_action = prompt.HOLD_LEVEL
     guard_still = True
+    wait_for_placing = True
     start_text = "Simple accelerometer calibration: place the vehicle level and keep it still"
 
     def __init__(self, cal, request):

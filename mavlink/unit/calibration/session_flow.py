@@ -15,7 +15,7 @@ parameters a successful result writes.
 """
 from __future__ import annotations
 
-from ahrs.calibration import SessionState
+from ahrs.calibration import FitStatus, SessionState
 from ahrs.calibration.prompt import CalPrompt
 from ahrs.errors import CalibrationFailed
 from ahrs.types import MagSample
@@ -31,6 +31,7 @@ class SessionFlow(Flow):
     start_text = ""
     prompt_action = ""               # what the person holding the board is asked (ahrs.calibration.prompt)
     guard_still = False              # the board must not turn (still_guard.py) for the result to count
+    wait_for_placing = False         # a refused still window (not level yet) is retried until still_timeout_s
 
     def __init__(self, cal, request, session):
         super().__init__(cal)
@@ -77,6 +78,9 @@ class SessionFlow(Flow):
     def tick(self, now_s: float) -> None:
         self.session.update(now_s)
         reason = self.extra_timeout(now_s) if not self.session.state.done else None
+        refusal = getattr(self, "_last_refusal", None)
+        if reason is None and refusal and now_s - self._t_start_s > self.cal.settings.still_timeout_s:
+            reason = refusal                     # still not placed after still_timeout_s
         if reason:
             self.session.cancel()
             self._fail(reason)
@@ -105,6 +109,10 @@ class SessionFlow(Flow):
                     return
             self._succeed()
         elif state.done:
+            refused_fit = getattr(self.session, "failure", None) not in (
+                FitStatus.TIMEOUT, FitStatus.MOVING, FitStatus.CANCELLED, None)
+            if state is SessionState.FAILED and refused_fit and self._retry(self.session.message or state.value):
+                return
             self._fail(self.session.message or state.value)
         elif now_s >= self._next_progress_s:
             self._next_progress_s = now_s + self.cal.settings.ack_progress_period_s
@@ -116,6 +124,8 @@ class SessionFlow(Flow):
         try:
             values = self.result_values()
         except (CalibrationFailed, ValueError) as err:
+            if self._retry(str(err)):
+                return
             self._fail(str(err))
             return
         refused = self.cal.apply(values)
@@ -127,6 +137,21 @@ class SessionFlow(Flow):
         self.cal.narrator.done(self.kind)
         self.request.ack(M.MAV_RESULT_ACCEPTED)
         self.end()
+
+    def _retry(self, reason: str) -> bool:
+        """The user may still be putting the vehicle down (a level calibration started while it
+        lay on its back): collect again, until still_timeout_s after the start, then fail with
+        the last reason. True if collecting again."""
+        now = self.cal.now_s()
+        if not self.wait_for_placing or now - self._t_start_s >= self.cal.settings.still_timeout_s:
+            return False
+        if reason != getattr(self, "_last_refusal", None):
+            self.cal.text(f"{self.title}: {reason}", M.MAV_SEVERITY_WARNING)
+        self._last_refusal = reason
+        self.session.start(now)
+        if self._guard is not None:
+            self._guard.start(now)
+        return True
 
     def _fail(self, reason: str) -> None:
         self.cal.text(f"{self.title} calibration FAILED: {reason}", M.MAV_SEVERITY_CRITICAL)
