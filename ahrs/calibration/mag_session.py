@@ -33,6 +33,7 @@ from .session_base import Session
 from .status import FitStatus, MagCalStatus, SessionState, require_ok
 from .window import vector_of
 
+MIN_TURN_SPAN_GAUSS = 0.05            # XY span a flat turn must show (the field's horizontal part is >= 0.05 gauss)
 INITIAL_RADIUS_GAUSS = 0.2         # CompassCalibrator starts with a conservative 200 mgauss
 SAMPLE_TIMEOUT_S = 1.0             # CompassCalibrator::check_for_timeout
 STEP_ONE_SHARE_PCT = 33.3          # share of the progress bar for step one (as CompassCalibrator)
@@ -225,8 +226,11 @@ class PlanarMagCalSession(Session):
             self.finish(now_s)
         elif n >= self.min_samples and n % self.recheck_every == 0:
             a = np.asarray(self._samples)
-            centre = (a[:, :2].max(axis=0) + a[:, :2].min(axis=0)) / 2.0
-            self._coverage = heading_coverage(a[:, :2] - centre)
+            lo, hi = a[:, :2].min(axis=0), a[:, :2].max(axis=0)
+            # a board that has not turned scatters its noise round the centre in every direction:
+            # that is no coverage (issue 15: a still board "completed" the turn in 2 s)
+            turned = float((hi - lo).min()) >= MIN_TURN_SPAN_GAUSS
+            self._coverage = heading_coverage(a[:, :2] - (hi + lo) / 2.0) if turned else 0.0
             if self._coverage >= 1.0:
                 self.finish(now_s)
 

@@ -105,7 +105,8 @@ class SessionFlow(Flow):
                     return                      # the window is in; the guard's span not yet
                 moved = self._guard.moved()
                 if moved:
-                    self._fail(moved)
+                    if not self._retry(moved):
+                        self._fail(moved)
                     return
             self._succeed()
         elif state.done:
@@ -140,10 +141,11 @@ class SessionFlow(Flow):
 
     def _retry(self, reason: str) -> bool:
         """The user may still be putting the vehicle down (a level calibration started while it
-        lay on its back): collect again, until still_timeout_s after the start, then fail with
-        the last reason. True if collecting again."""
+        lay on its back, or while it was still being turned): collect again, until
+        still_timeout_s after the start, then fail with the last reason. True if collecting again."""
         now = self.cal.now_s()
-        if not self.wait_for_placing or now - self._t_start_s >= self.cal.settings.still_timeout_s:
+        if not (self.wait_for_placing or self.guard_still) or \
+                now - self._t_start_s >= self.cal.settings.still_timeout_s:
             return False
         if reason != getattr(self, "_last_refusal", None):
             self.cal.text(f"{self.title}: {reason}", M.MAV_SEVERITY_WARNING)
