@@ -50,9 +50,9 @@ GYRO_NOISE_DPS = 0.15
 def error_model(name: str, seed: int = 0):
     """The simulator's ErrorModel for `errors` "none", "noise" or "typical" (drawn from `seed`)."""
     from ahrs.sim.errors import ErrorModel
-    if name == "none":
-        return ErrorModel.ideal()
-    base = ErrorModel.noise_only() if name == "noise" else ErrorModel.typical(seed)
+    if name != "noise":
+        return ErrorModel.named(name, seed)          # what `serve --sim-errors NAME --seed SEED` means
+    base = ErrorModel.noise_only()
     return replace(base, gyro=replace(base.gyro, noise_rad_s=math.radians(GYRO_NOISE_DPS)))
 
 
