@@ -13,6 +13,7 @@ import logging
 from pathlib import Path
 import sys
 
+from mavlink.cli import argtypes
 from params import metadata
 from params.errors import ParamError
 from params.parm import format_value, parse_parm, render_parm
@@ -27,7 +28,7 @@ log = logging.getLogger("minimu-ahrs.params")
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--state-dir", metavar="DIR", help="the unit's state directory (default as serve)")
-    p.add_argument("--mavlink", metavar="CONN", help="work on a running unit over this link instead")
+    p.add_argument("--mavlink", type=argtypes.link, metavar="CONN", help="work on a running unit over this link instead")
     sub = p.add_subparsers(dest="action", metavar="ACTION", required=True)
     show = sub.add_parser("show", help="list values (* marks a value that is not the default)")
     show.add_argument("pattern", nargs="?", default="*", help="a name or shell pattern, e.g. 'COMPASS_*'")
@@ -59,11 +60,16 @@ class _Offline:
     """The state directory's values, loaded and saved as the service does."""
 
     def __init__(self, state_dir: str | None):
+        from params.store import StoreCorrupt
         self.registry = Registry()
-        self.persistence = Persistence(self.registry, ParamStore(state_dir or default_state_dir()))
-        report = self.persistence.load()
-        if report.status == "corrupt":
-            raise RuntimeError(report.summary())
+        store = ParamStore(state_dir or default_state_dir())
+        try:                                      # look first, changing nothing (issue 15)
+            store.load(move_aside=False)
+        except StoreCorrupt as err:
+            raise RuntimeError(f"{err}; it is left as it is: fix or remove it (the service would move "
+                               f"it aside and start on defaults)") from None
+        self.persistence = Persistence(self.registry, store)
+        self.persistence.load()
 
     def fetch(self) -> dict[str, float]:
         return self.registry.values()
@@ -154,5 +160,5 @@ def _run(args: argparse.Namespace, target) -> int:
     current = target.fetch()
     changed = {n: v for n, v in known.items() if current.get(n) != v}
     target.set_many(changed)
-    log.warning("%d value(s) changed, %d already as given", len(changed), len(known) - len(changed))
+    log.info("%d value(s) changed, %d already as given", len(changed), len(known) - len(changed))
     return 0

@@ -9,6 +9,7 @@ import threading
 from ahrs.clock import MonotonicClock
 from ahrs.drivers.minimu9 import PROFILES, SERVICE_PROFILE
 from ahrs.imu_source import SPEC_HELP, open_imu
+from mavlink.cli import argtypes
 from mavlink.protocol.identity import Profile
 from mavlink.protocol.links import open_link, parse_link
 from mavlink.unit.compose import UnitOptions, build_unit
@@ -21,14 +22,19 @@ log = logging.getLogger("minimu-ahrs.serve")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--imu", default="sim", metavar="SPEC", help=f"the board: {SPEC_HELP}")
-    p.add_argument("--mavlink", action="append", metavar="CONN",
+    p.add_argument("--imu", default="sim", type=argtypes.imu, metavar="SPEC", help=f"the board: {SPEC_HELP}")
+    p.add_argument("--mavlink", action="append", type=argtypes.link, metavar="CONN",
                    help="a MAVLink link, repeatable: udpout:HOST:PORT, udpin:HOST:PORT, tcpin:HOST:PORT "
                         f"or DEVICE[,BAUD] (default {DEFAULT_LINK})")
     p.add_argument("--board", choices=("v0", "v1", "v2", "v3", "v5", "v6"), metavar="VERSION",
                    help="force the MinIMU-9 version (v0, v1, v2, v3, v5, v6) instead of detecting it by "
                         "WHO_AM_I: each chip must still answer (see `minimu-ahrs probe`)")
-    p.add_argument("--seed", type=int, default=0, help="simulator seed (with --imu sim)")
+    p.add_argument("--seed", type=int, default=0, metavar="N",
+                   help="simulator seed (with --imu sim): the board's sensor errors, noise and faults")
+    p.add_argument("--sim-errors", choices=("none", "typical"), default="typical",
+                   help="the simulated board's sensor errors (with --imu sim): typical (default: seeded "
+                        "offsets, scale, misalignment, hard and soft iron, gyro bias and noise at datasheet "
+                        "levels, so each calibration finds something) or none (a perfect, noise-free board)")
     p.add_argument("--chips", choices=PROFILES, default=SERVICE_PROFILE,
                    help="the chips' configuration: 'accuracy' (the service's: ~200 Hz L3G gyro at 50 Hz "
                         "bandwidth, ±8/16 g, BDU and FIFO on), 'default' (the paper's rates and ranges with BDU "
@@ -37,12 +43,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="identity (parameter MAV_PROFILE): standalone vehicle at compid 1 (default), "
                         "peripheral beside a flight controller (compid 200, autopilot INVALID), or "
                         "px4 (compid 1, PX4 heartbeat, for MAVSDK's calibration plugin)")
-    p.add_argument("--sysid", type=int, metavar="N", help="MAVLink system id (parameter SYSID_THISMAV)")
-    p.add_argument("--compid", type=int, metavar="N", help="MAVLink component id (parameter MAV_COMPID)")
+    p.add_argument("--sysid", type=argtypes.mav_id, metavar="N", help="MAVLink system id (parameter SYSID_THISMAV)")
+    p.add_argument("--compid", type=argtypes.mav_id, metavar="N", help="MAVLink component id (parameter MAV_COMPID)")
     p.add_argument("--state-dir", metavar="DIR", default=None,
                    help="where parameters and calibration results are kept (default $STATE_DIRECTORY "
                         "under systemd, else ~/.local/state/minimu-ahrs; 'none' keeps them in memory)")
-    p.add_argument("--secure", action="append", metavar="CONN", default=[],
+    p.add_argument("--secure", action="append", type=argtypes.link, metavar="CONN", default=[],
                    help="mark the --mavlink link spelt CONN as secure (a USB cable or loopback only): it "
                         "accepts unsigned traffic and SETUP_SIGNING while signing is on "
                         "(`minimu-ahrs signing keygen`); repeatable")
@@ -68,9 +74,23 @@ def state_dir_option(args: argparse.Namespace) -> str | None:
     from params.store import default_state_dir
     chosen = getattr(args, "state_dir", None)
     if chosen is not None and chosen.lower() == "none":
-        log.warning("parameters are kept in memory only (--state-dir none)")
+        log.info("parameters are kept in memory only (--state-dir none)")
         return None
     return chosen or str(default_state_dir())
+
+
+def keep_existing(path: str) -> str | None:
+    """A recording never overwrites one: an existing FILE.tlog is renamed FILE-N.tlog (the first
+    free N), so a restarted service keeps every flight. Returns the new name, or None."""
+    from pathlib import Path
+    p = Path(path)
+    if not p.exists():
+        return None
+    n = 1
+    while (kept := p.with_name(f"{p.stem}-{n}{p.suffix}")).exists():
+        n += 1
+    p.rename(kept)
+    return str(kept)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -79,28 +99,39 @@ def run(args: argparse.Namespace) -> int:
     for name, value in identity_overrides(args).items():
         registry.set(name, value)
     specs = [parse_link(text) for text in (args.mavlink or [DEFAULT_LINK])]
-    _, board, _ = open_imu(args.imu, clock, version=args.board, seed=args.seed, profile=args.chips)
-    log.info("board %s on %s: gyro %s, accel %s, mag %s", board.info.version, args.imu,
-             board.info.gyro, board.info.accel, board.info.mag)
-    links = [open_link(spec, clock) for spec in specs]
     texts = list(args.mavlink or [DEFAULT_LINK])
-    for conn in getattr(args, "secure", None) or []:
+    for conn in getattr(args, "secure", None) or []:       # a usage error: before opening anything
         if conn not in texts:
-            raise ValueError(f"--secure {conn}: no --mavlink link is spelt like that")
+            raise argtypes.UsageError(f"--secure {conn}: no --mavlink link is spelt like that "
+                                      f"(links: {', '.join(texts)})")
+    errors = None
+    if args.imu.strip().startswith("sim"):
+        from ahrs.sim.errors import ErrorModel
+        errors = ErrorModel.named(args.sim_errors, args.seed)
+    _, board, sim = open_imu(args.imu, clock, version=args.board, seed=args.seed, errors=errors,
+                             profile=args.chips)
+    links = [open_link(spec, clock) for spec in specs]
+    for conn in getattr(args, "secure", None) or []:
         links[texts.index(conn)].secure = True
     service = build_unit(board, clock, links, registry, UnitOptions(state_dir=state_dir_option(args)))
+    if sim is not None:
+        from ahrs.sim.operator import Person
+        # A simulated person holds the simulated board: it does what the unit's calibration asks.
+        person = Person(sim.operator(), seed=args.seed)
+        service.calibrator.prompt_listeners.append(person.on_prompt)
     if getattr(args, "record", None):
         from mavlink.protocol.tlog import Recorder
+        kept = keep_existing(args.record)
         Recorder(service, args.record)
-        log.warning("recording to %s", args.record)
+        log.info("recording to %s%s", args.record, f" ({args.record} existed: kept as {kept})" if kept else "")
     stop = threading.Event()
     signal.signal(signal.SIGTERM, lambda *_: stop.set())
-    log.warning("serving %s on %s", args.imu, ", ".join(str(link) for link in links))
+    log.info("serving %s on %s", args.imu, ", ".join(str(link) for link in links))
     try:
         service.run(stop)
     except KeyboardInterrupt:
         pass
     finally:
         service.close()
-        log.warning("stopped")
+        log.info("stopped")
     return 0

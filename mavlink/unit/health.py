@@ -10,6 +10,8 @@ touching this module:
     service.health.add_check("gyro", lambda: None if calibrated else "not calibrated")
 
 The AHRS bit is healthy when the filter has converged and gyro and accelerometer are healthy.
+Once converged, the filter restarting its accelerometer low-pass after a new calibration (a few
+seconds in which it still sends a valid attitude, from the start-up mean) does not drop the bit.
 `update()` returns the transitions since the last call, so the service can announce them.
 """
 from __future__ import annotations
@@ -37,6 +39,7 @@ class Health:
         self.reasons: dict[str, str] = {}
         self._filter_counts = (0, 0)       # the filter's (rejected, dt_clamped) at the last update
         self._filter_why: tuple[float, str] | None = None   # (until, reason): held FILTER_HOLD_S
+        self._converged_once = False
 
     def add_check(self, bit: str, check: Callable[[], str | None]) -> None:
         """Register `check()`: while it returns a reason (text for the STATUSTEXT) the `bit`
@@ -72,12 +75,13 @@ class Health:
         self._filter_counts = (rejected, clamped)
         if new_rejected:
             self._filter_why = (now_s + FILTER_HOLD_S, f"bad samples dropped ({rejected} so far: not finite, "
-                                                      f"absurd or out of order)")
+                                                      f"or absurd)")
         elif self._filter_why is not None and now_s >= self._filter_why[0]:
             self._filter_why = None
         if est.mag_ignored and "mag" not in reasons:
             reasons["mag"] = "magnetic disturbance, heading from the gyro alone"
-        if not est.converged:
+        self._converged_once = self._converged_once or est.converged
+        if not est.converged and not self._converged_once:
             reasons["ahrs"] = "not converged"
         elif self._filter_why is not None:         # held, so one STATUSTEXT pair per FILTER_HOLD_S at most
             reasons["ahrs"] = self._filter_why[1]

@@ -20,6 +20,7 @@ import math
 import numpy as np
 
 from ahrs import frames, quat
+from ahrs.calibration import prompt
 from ahrs.calibration import AccelModel, LevelCalSession
 from ahrs.calibration.level import G_M_S2
 from ahrs.types import AccelSample
@@ -34,6 +35,9 @@ def flat_frame(cal):
 
 class LevelFlow(SessionFlow):
     kind, title = "level", "Level"
+    prompt_action = prompt.HOLD_LEVEL
+    guard_still = True
+    wait_for_placing = True
     start_text = "Level calibration: keep the vehicle level and still"
 
     def __init__(self, cal, request):
@@ -69,6 +73,9 @@ class _MeanLevelSession(LevelCalSession):
 
 class SimpleAccelFlow(SessionFlow):
     kind, title = "accel", "Simple accelerometer"
+    prompt_action = prompt.HOLD_LEVEL
+    guard_still = True
+    wait_for_placing = True
     start_text = "Simple accelerometer calibration: place the vehicle level and keep it still"
 
     def __init__(self, cal, request):
