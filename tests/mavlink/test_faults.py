@@ -19,6 +19,7 @@ def _healthy(msgs, sensor: str) -> list[bool]:
 
 
 def _attitude_hz(msgs, seconds: float) -> float:
+    """ATTITUDE per second of fake-clock time (counting, so gaps count too)."""
     return len(of_type(msgs, "ATTITUDE")) / seconds
 
 

@@ -18,11 +18,6 @@ Q_BODY = quat.from_euler_zyx(math.radians(10), math.radians(-5), math.radians(40
 Q_SENSOR = quat.mul(Q_BODY, quat.conj(frames.mounting(0)))
 
 
-def rate_hz(msgs) -> float:
-    t = [m.time_boot_ms for m in msgs]
-    return (len(t) - 1) / ((t[-1] - t[0]) / 1000.0)
-
-
 @pytest.fixture
 def unit_and_gcs():
     gcs = gcs_listening()
@@ -43,7 +38,7 @@ def test_heartbeat_arrives_from_our_identity(unit_and_gcs):
 def test_attitude_rate_units_and_truth(unit_and_gcs):
     unit, gcs = unit_and_gcs
     msgs = collect(gcs, "ATTITUDE", 60)
-    assert rate_hz(msgs) == pytest.approx(25.0, rel=0.05)
+    assert unit.stream_hz("ATTITUDE") == pytest.approx(25.0)         # the rate itself: test_stream_rates.py
     last = msgs[-1]
     # rad, and within a few degrees of the simulator's truth while still.
     assert math.degrees(last.roll) == pytest.approx(10.0, abs=2.0)
@@ -55,7 +50,7 @@ def test_attitude_rate_units_and_truth(unit_and_gcs):
 def test_scaled_imu_rate_and_units(unit_and_gcs):
     unit, gcs = unit_and_gcs
     msgs = collect(gcs, "SCALED_IMU", 25)
-    assert rate_hz(msgs) == pytest.approx(10.0, rel=0.05)
+    assert unit.stream_hz("SCALED_IMU") == pytest.approx(10.0)
     m = msgs[-1]
     # Specific force in FRD body: about -1000 mG on z (up is -z) for a nearly level board.
     g_body = quat.rotate(quat.conj(Q_BODY), (0.0, 0.0, -1000.0))

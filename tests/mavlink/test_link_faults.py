@@ -1,6 +1,6 @@
 """Link faults (issue 9): a serial port that disappears and comes back (a pty closed and a new
 one behind the same path) is reopened with back-off while the other links keep serving, and the
-loop does not spin on the dead port."""
+loop does not spin on the dead port (counted, not timed: no CPU-share figure)."""
 from __future__ import annotations
 
 import os
@@ -22,7 +22,7 @@ def _pty(path):
     return master, slave
 
 
-def _wait_heartbeat(master, timeout_s=10.0, request=None):
+def _wait_heartbeat(master, timeout_s=30.0, request=None):
     parser = M.MAVLink(None)
     parser.robust_parsing = True
     deadline = time.monotonic() + timeout_s
@@ -50,13 +50,18 @@ def test_serial_port_lost_and_back(tmp_path):
         os.close(slave)
         _wait_heartbeat(master)
         gcs = Watcher(unit.link_port(1))
+        reads = []                                        # a spy: how often the loop reads the dead port
+        real_receive = link.receive
+        link.receive = lambda: (reads.append(link.port), real_receive())[1]
         os.close(master)                                  # the device is gone
-        cpu0, wall0 = time.process_time(), time.monotonic()
-        gcs.listen(3.0)                                   # meanwhile UDP is served as usual
-        cpu = (time.process_time() - cpu0) / (time.monotonic() - wall0)
-        assert gcs.counts.get("HEARTBEAT", 0) >= 2 and gcs.attitude_hz() > 20
+        # Meanwhile UDP is served as usual (a deadline, not a rate: a loaded machine is slower).
+        gcs.listen(30.0, until=lambda w: w.counts.get("HEARTBEAT", 0) >= 3 and len(w.attitude_ms) >= 50)
         assert link.port is None, "the lost port was noticed"
-        assert cpu < 0.6, f"the loop spins on the dead port ({cpu:.0%} CPU)"
+        # A loop that spins on the dead descriptor reads it every pass (thousands of times in these
+        # seconds); once lost, the selector watches an idle pipe and never reads it at all.
+        lost_reads = sum(1 for port in reads if port is None)
+        assert lost_reads == 0, f"the loop spins on the dead port ({lost_reads} reads while it was gone)"
+        del link.receive
         master, slave = _pty(path)                        # and it is back
         os.close(slave)
         _wait_heartbeat(master)

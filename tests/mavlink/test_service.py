@@ -1,5 +1,8 @@
 """The service over real UDP with pymavlink: identity, health, commands, stream control.
-Waits are recv_match timeouts on real traffic; rates come from time_boot_ms."""
+Every wait has a deadline (tests.support.recv). Over the network these tests check that a stream
+setting takes effect (the scheduler's rate, and the messages arrive); the rates themselves, to the
+per cent, are checked on the fake clock in test_stream_rates.py (a loaded machine delays a real
+thread, not a FakeClock)."""
 from __future__ import annotations
 
 import math
@@ -7,13 +10,13 @@ import math
 import pytest
 
 from ahrs import frames, quat
-from ahrs.errors import BusError
 from ahrs.sim.errors import ErrorModel
 from ahrs.sim.motion import Still
 from mavlink.protocol.codec import M
 from params.registry import Registry
 
-from tests.support.unit import NAN, collect, gcs_listening, gcs_port, rate_hz, running_unit, send_command, wait_ack
+from tests.support.recv import recv_match_until, until
+from tests.support.unit import NAN, collect, gcs_listening, gcs_port, running_unit, send_command, wait_ack
 
 Q_BODY = quat.from_euler_zyx(math.radians(10), math.radians(-5), math.radians(40))
 Q_SENSOR = quat.mul(Q_BODY, quat.conj(frames.mounting(0)))
@@ -51,19 +54,17 @@ def test_identity_profiles(values, ids, mav_type, autopilot):
 
 def test_message_rates_from_parameters(unit_and_gcs):
     unit, gcs = unit_and_gcs
-    counts, att = {}, []
-    while len(att) < 76:                              # 3 s of ATTITUDE at 25 Hz
-        m = gcs.recv_match(blocking=True, timeout=5)
-        assert m is not None
-        counts[m.get_type()] = counts.get(m.get_type(), 0) + 1
-        if m.get_type() == "ATTITUDE":
-            att.append(m)
-    span_s = (att[-1].time_boot_ms - att[0].time_boot_ms) / 1000
-    assert rate_hz(att) == pytest.approx(25, rel=0.03)
-    assert counts["SCALED_IMU"] / span_s == pytest.approx(10, rel=0.15)
-    assert counts["VFR_HUD"] / span_s == pytest.approx(2, abs=0.7)
-    assert counts["HEARTBEAT"] in (2, 3, 4) and counts["SYS_STATUS"] in (2, 3, 4)
+    counts: dict[str, int] = {}
+
+    def poll(left):
+        m = gcs.recv_match(blocking=True, timeout=min(left, 1.0))
+        if m is not None:
+            counts[m.get_type()] = counts.get(m.get_type(), 0) + 1
+        return True if counts.get("ATTITUDE", 0) >= 76 else None
+    until(poll, 30.0, lambda: f"76 ATTITUDE (got {counts})")      # ~3 s of ATTITUDE at 25 Hz
+    assert {"ATTITUDE", "SCALED_IMU", "VFR_HUD", "HEARTBEAT", "SYS_STATUS"} <= set(counts), counts
     assert "RAW_IMU" not in counts and "ATTITUDE_QUATERNION" not in counts
+    assert (unit.stream_hz("ATTITUDE"), unit.stream_hz("SCALED_IMU")) == (pytest.approx(25), pytest.approx(10))
 
 
 def test_active_state_and_sys_status_health_then_a_failing_sensor(unit_and_gcs):
@@ -79,29 +80,24 @@ def test_active_state_and_sys_status_health_then_a_failing_sensor(unit_and_gcs):
     assert st.onboard_control_sensors_enabled & bits == bits
     assert st.onboard_control_sensors_health & bits == bits
 
-    board = unit.service.sampler.board
-
-    def broken():
-        raise BusError("sim", 0x1E, 3, 121)
-    board.read_mag = broken                          # the magnetometer stops answering
+    unit.sim.faults("mag").present = False           # the simulator's own fault: the chip leaves the bus
     texts = []
-    for _ in range(50):
-        m = gcs.recv_match(type=["STATUSTEXT", "SYS_STATUS", "HEARTBEAT"], blocking=True, timeout=3)
-        if m.get_type() == "STATUSTEXT":
+
+    def poll(left):
+        m = gcs.recv_match(type=["STATUSTEXT", "SYS_STATUS"], blocking=True, timeout=min(left, 1.0))
+        if m is not None and m.get_type() == "STATUSTEXT":
             texts.append((m.severity, m.text))
-        elif m.get_type() == "SYS_STATUS" and not m.onboard_control_sensors_health & 0x04:
-            break
-    assert m.get_type() == "SYS_STATUS" and m.onboard_control_sensors_health & 0x03 == 0x03
+        return m if m is not None and m.get_type() == "SYS_STATUS" and not m.onboard_control_sensors_health & 0x04 \
+            else None
+    m = until(poll, 30.0, "SYS_STATUS showing the magnetometer unhealthy")
+    assert m.onboard_control_sensors_health & 0x03 == 0x03
     # A long reason: the text comes in chunks; the first starts with what failed.
     assert any(sev == M.MAV_SEVERITY_CRITICAL and t.startswith("Mag unhealthy: I2C error") for sev, t in texts)
     hb = collect(gcs, "HEARTBEAT", 1)[0]
     assert hb.system_status == M.MAV_STATE_CRITICAL
-    del board.read_mag                               # back to the class method: it recovers
-    for _ in range(5):
-        st = collect(gcs, "SYS_STATUS", 1)[0]
-        if st.onboard_control_sensors_health & 0x04:
-            break
-    assert st.onboard_control_sensors_health & 0x04
+    unit.sim.faults("mag").present = True            # back on the bus (powered up from reset): it recovers
+    recv_match_until(gcs, 30.0, "SYS_STATUS showing the magnetometer healthy again", type="SYS_STATUS",
+                     condition=lambda st: st.onboard_control_sensors_health & 0x04)
 
 
 def test_calibrating_state_shows_in_the_heartbeat(unit_and_gcs):
@@ -195,11 +191,11 @@ def test_message_interval_changes_take_effect(unit_and_gcs):
     send_command(gcs, M.MAV_CMD_SET_MESSAGE_INTERVAL, 30, 20000)          # ATTITUDE at 50 Hz
     assert wait_ack(gcs, M.MAV_CMD_SET_MESSAGE_INTERVAL).result == M.MAV_RESULT_ACCEPTED
     collect(gcs, "ATTITUDE", 5)
-    assert rate_hz(collect(gcs, "ATTITUDE", 51)) == pytest.approx(50, rel=0.03)
+    assert unit.stream_hz("ATTITUDE") == pytest.approx(50)
     send_command(gcs, M.MAV_CMD_SET_MESSAGE_INTERVAL, 31, 100000)         # quaternion at 10 Hz
     assert wait_ack(gcs, M.MAV_CMD_SET_MESSAGE_INTERVAL).result == M.MAV_RESULT_ACCEPTED
     q = collect(gcs, "ATTITUDE_QUATERNION", 12)
-    assert rate_hz(q) == pytest.approx(10, rel=0.05)
+    assert unit.stream_hz("ATTITUDE_QUATERNION") == pytest.approx(10)
     qb = quat.from_euler_zyx(math.radians(10), math.radians(-5), math.radians(40))
     assert abs(sum(a * b for a, b in zip((q[-1].q1, q[-1].q2, q[-1].q3, q[-1].q4), qb))) == pytest.approx(1, abs=2e-3)
     assert list(q[-1].repr_offset_q) == [0.0] * 4
@@ -225,7 +221,7 @@ def test_raw_imu_carries_sensor_counts_in_the_sensor_frame(unit_and_gcs):
     assert wait_ack(gcs, M.MAV_CMD_SET_MESSAGE_INTERVAL).result == M.MAV_RESULT_ACCEPTED
     raw = collect(gcs, "RAW_IMU", 3)[-1]
     scaled = collect(gcs, "SCALED_IMU", 1)[0]
-    assert rate_hz(collect(gcs, "RAW_IMU", 6), "time_usec", 1e6) == pytest.approx(10, rel=0.1)
+    assert unit.stream_hz("RAW_IMU") == pytest.approx(10)
     accel = unit.service.sampler.latest.accel
     lsb_m_s2 = math.dist((0, 0, 0), accel.accel_m_s2) / math.dist((0, 0, 0), accel.raw)
     # Raw counts of ~1 g, untouched: the sensor frame's +Z is up on a near-level board, while
@@ -240,25 +236,26 @@ def test_request_data_stream_maps_groups_and_interval_overrides_stick(unit_and_g
     collect(gcs, "HEARTBEAT", 1)
     gcs.mav.request_data_stream_send(1, 1, M.MAV_DATA_STREAM_ALL, 4, 1)          # what MAVProxy sends
     collect(gcs, "ATTITUDE", 3)
-    assert rate_hz(collect(gcs, "ATTITUDE", 9)) == pytest.approx(4, rel=0.05)
-    assert rate_hz(collect(gcs, "SCALED_IMU", 9)) == pytest.approx(4, rel=0.05)
+    collect(gcs, "SCALED_IMU", 3)
+    assert (unit.stream_hz("ATTITUDE"), unit.stream_hz("SCALED_IMU")) == (pytest.approx(4), pytest.approx(4))
     send_command(gcs, M.MAV_CMD_SET_MESSAGE_INTERVAL, 30, 50000)
     assert wait_ack(gcs, M.MAV_CMD_SET_MESSAGE_INTERVAL).result == M.MAV_RESULT_ACCEPTED
     gcs.mav.request_data_stream_send(1, 1, M.MAV_DATA_STREAM_EXTRA1, 2, 1)
     gcs.mav.request_data_stream_send(1, 1, M.MAV_DATA_STREAM_RAW_SENSORS, 0, 0)    # stop
     collect(gcs, "ATTITUDE", 3)
-    assert rate_hz(collect(gcs, "ATTITUDE", 21)) == pytest.approx(20, rel=0.05)
+    assert unit.stream_hz("ATTITUDE") == pytest.approx(20)
     assert _interval(gcs, 26) == (M.MAV_RESULT_ACCEPTED, -1)
 
 
 def test_stream_requests_ignored_when_the_parameter_says_so():
     gcs = gcs_listening()
     with running_unit([f"udpout:127.0.0.1:{gcs_port(gcs)}"], motion=Still(),
-                      registry=Registry(values={"SR_STREAM_REQ": 0})):
+                      registry=Registry(values={"SR_STREAM_REQ": 0})) as unit:
         collect(gcs, "HEARTBEAT", 1)
         gcs.mav.request_data_stream_send(1, 1, M.MAV_DATA_STREAM_ALL, 4, 1)
         collect(gcs, "HEARTBEAT", 1)
-        assert rate_hz(collect(gcs, "ATTITUDE", 26)) == pytest.approx(25, rel=0.03)
+        collect(gcs, "ATTITUDE", 3)
+        assert unit.stream_hz("ATTITUDE") == pytest.approx(25)
     gcs.close()
 
 

@@ -28,13 +28,16 @@ class Watcher:
     def send(self, msg) -> None:
         self.sock.sendto(msg.pack(self.mav), self.addr)
 
-    def listen(self, seconds: float) -> None:
-        """Read for `seconds` (wall time, measured by the unit's time_boot_ms too)."""
+    def listen(self, seconds: float, until=None) -> None:
+        """Read for `seconds` of wall time; with `until` (a predicate on this watcher), read until
+        it holds and fail the test if it does not within `seconds` (a deadline, not a measure)."""
         parser = M.MAVLink(None)
         parser.robust_parsing = True
         end = time.monotonic() + seconds
         next_hb = time.monotonic() + 1.0
         while (left := end - time.monotonic()) > 0:
+            if until is not None and until(self):
+                return
             self.sock.settimeout(min(left, 0.2))
             try:
                 data, _ = self.sock.recvfrom(65535)
@@ -51,6 +54,8 @@ class Watcher:
                     self.counts[t] = self.counts.get(t, 0) + 1
                     if t == "ATTITUDE":
                         self.attitude_ms.append(m.time_boot_ms)
+        if until is not None and not until(self):
+            raise AssertionError(f"watcher {self.mav.srcSystem}: condition not met in {seconds} s; saw {self.counts}")
 
     def attitude_hz(self) -> float:
         """ATTITUDE rate by the unit's own time stamps (first to last)."""

@@ -34,6 +34,11 @@ class RunningUnit:
     def link_port(self, i: int = 0) -> int:
         return self.service.links[i].link.port
 
+    def stream_hz(self, name: str, link: int = 0) -> float | None:
+        """The rate the unit's stream scheduler holds for `name` on link `link` (None: off).
+        Over real sockets tests check this plus arrival; exact rates are fake-clock tests."""
+        return self.service.links[link].streams.rates_hz().get(name)
+
 
 @contextmanager
 def running_unit(link_specs: list[str], motion=None, errors=None, registry: Registry | None = None,
