@@ -19,7 +19,7 @@ def png_size(path) -> tuple[int, int]:
 
 
 def test_reproduce_writes_figures_2_to_6(tmp_path, capsys):
-    pytest.importorskip("matplotlib")
+    import matplotlib  # noqa: F401  (the test extra installs it: no skip)
     assert main(["--no-config", "reproduce", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     for n in range(2, 7):
@@ -43,7 +43,7 @@ def test_figures_show_what_the_paper_shows():
 
 
 def test_calibration_report_from_the_simulator(tmp_path, capsys):
-    pytest.importorskip("matplotlib")
+    import matplotlib  # noqa: F401  (the test extra installs it: no skip)
     assert main(["--no-config", "report", "--sim", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     assert png_size(tmp_path / "mag_calibration.png")[0] >= 800
@@ -66,7 +66,7 @@ def test_report_recovers_the_simulated_errors():
 
 
 def test_report_from_a_recording_without_faces_says_what_to_do(tmp_path, capsys):
-    pytest.importorskip("matplotlib")
+    import matplotlib  # noqa: F401  (the test extra installs it: no skip)
     from tests.mavlink.test_tlog import record
     path = tmp_path / "cal.tlog"
     record(path, run_s=4.0)

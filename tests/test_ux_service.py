@@ -3,7 +3,6 @@ install/uninstall driven against a stand-in systemctl so no root and no running 
 from __future__ import annotations
 
 import os
-import shutil
 import subprocess
 import sys
 
@@ -11,6 +10,7 @@ import pytest
 
 from mavlink.cli import main
 from mavlink.cli.service import UnitSpec
+from tests.support.needs import program
 
 
 def unit_text(capsys, *extra: str) -> str:
@@ -39,11 +39,11 @@ def test_user_and_groups_lines():
     assert "User=" not in root and "SupplementaryGroups" not in root
 
 
-@pytest.mark.skipif(shutil.which("systemd-analyze") is None, reason="systemd-analyze is not installed")
 def test_systemd_analyze_verify_accepts_the_unit(capsys, tmp_path):
+    systemd_analyze = program("systemd-analyze")               # .ci/run installs it; CI fails without
     path = tmp_path / "minimu-ahrs.service"
     path.write_text(unit_text(capsys, "--imu", "/dev/i2c-1", "--user", "root"))
-    done = subprocess.run(["systemd-analyze", "verify", str(path)], capture_output=True, text=True, timeout=60)
+    done = subprocess.run([systemd_analyze, "verify", str(path)], capture_output=True, text=True, timeout=60)
     problems = [line for line in done.stderr.splitlines() if "minimu-ahrs.service" in line]
     assert done.returncode == 0 and not problems, done.stderr
 

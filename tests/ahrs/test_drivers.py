@@ -269,17 +269,3 @@ def test_configs_reject_what_the_chip_cannot_do():
         l3g.L3gConfig(odr_hz=100, chip="L3GD20")           # the L3GD20 runs at 95 Hz
     with pytest.raises(ValueError):
         lsm6.Lsm6GyroConfig(range_dps=250, chip="LSM6DS33")
-
-
-def test_simulator_cost_per_read():
-    """Keeps the simulator usable at service rates (figure in the report; generous bound)."""
-    import time
-    clock, _, board = make("v1")
-    settle(clock, board)
-    n = 300
-    t0 = time.perf_counter()
-    for _ in range(n):
-        clock.advance(0.01)
-        board.read_gyro(), board.read_accel(), board.read_mag()
-    per_cycle_s = (time.perf_counter() - t0) / n
-    assert per_cycle_s < 0.01

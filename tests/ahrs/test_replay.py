@@ -3,7 +3,6 @@ from __future__ import annotations
 
 import io
 import math
-from pathlib import Path
 
 import pytest
 
@@ -11,9 +10,9 @@ from ahrs import quat
 from ahrs.fusion.base import make_filter
 from ahrs.replay import OUTPUT_HEADER, ReplayError, replay
 from mavlink.cli import replay as replay_cmd
+from tests.support.needs import broad_dir
 
 HEADER = "t,gx,gy,gz,ax,ay,az,mx,my,mz\n"
-SHARED = Path(__file__).resolve().parents[3] / "shared"
 
 
 def _run(text, name="quaternion"):
@@ -82,11 +81,11 @@ def test_settings_override_on_the_command_line(tmp_path):
     assert replay_cmd.main(["--input", str(good), "--output", str(out), "--set", "nonsense=1"]) == 1
 
 
-@pytest.mark.skipif(not (SHARED / "data" / "broad").is_dir(), reason="BROAD data not available")
 def test_broad_recording_replays_close_to_the_ground_truth(tmp_path):
-    """Optional: one real recording (only where ../shared exists), against its optical truth."""
+    """One real recording, against its optical truth. The data is found from the repository root
+    (<repo>/../shared/data/broad, where CI puts it): a user's clone without it skips; CI fails."""
     import numpy as np
-    with np.load(SHARED / "data" / "broad" / "05_undisturbed_slow_rotation_with_breaks_B.npz") as z:
+    with np.load(broad_dir() / "05_undisturbed_slow_rotation_with_breaks_B.npz") as z:
         t, gyr, acc, mag, q_true = z["t"][:20000], z["gyr"][:20000], z["acc"][:20000], z["mag"][:20000], z["quat"][:20000]
     src = tmp_path / "in.csv"
     np.savetxt(src, np.column_stack([t, gyr, acc, mag]), delimiter=",", fmt="%.17g", header=HEADER.strip(), comments="")

@@ -8,16 +8,13 @@ import pytest
 
 from ahrs import frames, quat
 from ahrs.clock import FakeClock
-from ahrs.drivers.minimu9 import open_board
-from ahrs.sim.board import SimBoard
 from ahrs.sim.errors import ErrorModel
 from ahrs.sim.motion import Still
 from mavlink.protocol import budget, statustext, telemetry
-from mavlink.protocol.codec import Decoder, Encoder, M, ProtocolVersionMessage
-from mavlink.protocol.links import Link, LinkSpec
+from mavlink.protocol.codec import Encoder, M, ProtocolVersionMessage
 from mavlink.protocol.streams import Streams
-from mavlink.unit.compose import build_unit
 from params.registry import Registry
+from tests.support.fakeunit import Rig
 
 
 def test_int16_fields_saturate_instead_of_wrapping():
@@ -117,37 +114,12 @@ def test_protocol_version_crc_extra_follows_the_mavlink_rule():
     assert frame[0] == 0xFD and int.from_bytes(frame[7:10], "little") == 300
 
 
-class MemoryLink(Link):
-    """A link that keeps what the service sends (no sockets)."""
-
-    def __init__(self):
-        self.spec = LinkSpec("udpout", "memory", 0)
-        self.frames: list[bytes] = []
-
-    def fileno(self) -> int:
-        return -1
-
-    def receive(self):
-        return []
-
-    def send(self, data: bytes, peer=None) -> None:
-        self.frames.append(data)
-
-
 def run_fake(seconds: float, orient: int = 0, decl_rad: float = 0.0, q_body=(1.0, 0.0, 0.0, 0.0)):
-    """A unit on a FakeClock whose *vehicle* has attitude q_body; returns the decoded messages."""
-    clock = FakeClock(10.0)
+    """A unit on the fake-clock rig whose *vehicle* has attitude q_body; returns the decoded messages."""
     q_sensor = quat.mul(q_body, quat.conj(frames.mounting(orient)))
-    sim = SimBoard(clock, motion=Still(q_sensor), errors=ErrorModel.ideal())
-    link = MemoryLink()
-    registry = Registry(values={"AHRS_ORIENT": orient, "MAG_DECL": decl_rad})
-    service = build_unit(open_board(sim.bus, clock), clock, [link], registry)
-    end = clock.now_s() + seconds
-    while clock.now_s() < end:
-        nxt = service.tick()
-        clock.set(max(clock.now_s() + 1e-4, min(nxt, end)))
-    d = Decoder()
-    return [m for f in link.frames for m in d.feed(f)], service
+    rig = Rig(t0_s=10.0, motion=Still(q_sensor), errors=ErrorModel.ideal(),
+              registry=Registry(values={"AHRS_ORIENT": orient, "MAG_DECL": decl_rad}))
+    return [m for _, m in rig.run(seconds)], rig.service
 
 
 @pytest.mark.parametrize("orient", [0, 2, 8, 24])

@@ -76,9 +76,11 @@ class Rig:
                                   registry or Registry(), options)
         if not hasattr(self.service, "sensor_faults"):
             sensor_faults.install(self.service)
-        self.parser = M.MAVLink(None)
-        self.parser.robust_parsing = True
         self.log: list[tuple[float, object]] = []     # (clock s, message) of everything sent
+        self.link_logs: list[list[tuple[float, object]]] = [[] for _ in self.links]   # the same, per link
+        self._parsers = [M.MAVLink(None) for _ in self.links]
+        for p in self._parsers:
+            p.robust_parsing = True
 
     def run(self, seconds: float, after_tick: Callable[[], None] | None = None,
             decode: bool = True) -> list[tuple[float, object]]:
@@ -105,12 +107,20 @@ class Rig:
         self._drain()
         return self.log[mark:]
 
+    def tick(self) -> list[tuple[float, object]]:
+        """One service tick now (the clock stays); returns what it sent."""
+        mark = len(self.log)
+        self.service.tick()
+        self._drain()
+        return self.log[mark:]
+
     def _drain(self) -> None:
         now = self.clock.now_s()
-        for link in self.links:
+        for link, parser, own in zip(self.links, self._parsers, self.link_logs):
             for data in link.out:
-                for m in self.parser.parse_buffer(data) or []:
+                for m in parser.parse_buffer(data) or []:
                     self.log.append((now, m))
+                    own.append((now, m))
             link.out.clear()
 
     def close(self) -> None:
