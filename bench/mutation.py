@@ -1,0 +1,129 @@
+"""Mutation testing of the modules where a silent bug costs most (issue 14 part 4), with mutmut
+(PyPI; `pip install -e '.[mutation]'`). Module by module, each against only the tests that cover it,
+in a throw-away copy of the repository (nothing is written here), niced: the machine is shared.
+
+    nice -n 10 python bench/mutation.py                  # every module below (tens of minutes)
+    nice -n 10 python bench/mutation.py signing frames   # some of them (by key)
+    python bench/mutation.py --list
+
+Prints, per module: mutants, killed, survived, no tests, timeouts, and the kill rate
+killed / (mutants - no tests - equivalent), then the survivors' names (`mutmut show NAME` in the
+copy prints the diff). Results are in MUTATION.md next to this script.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+# key: (module, tests that cover it). Fast, fake-clock and in-process tests only: a mutant is run
+# against these, so socket/MAVProxy tests would make a run take hours.
+MODULES: dict[str, tuple[str, list[str]]] = {
+    "signing": ("mavlink/protocol/signing.py", ["tests/mavlink/test_signing.py", "tests/mavlink/test_targeting.py",
+                                                "tests/mavlink/test_mutants.py"]),
+    "frames": ("ahrs/frames.py", ["tests/ahrs/test_frames_trim.py", "tests/ahrs/test_mounting_table.py",
+                                  "tests/mavlink/test_telemetry.py"]),
+    "paper": ("ahrs/fusion/paper.py", ["tests/ahrs/test_fusion.py", "tests/ahrs/test_paper_equations.py",
+                                       "tests/ahrs/test_paper_experiments.py"]),
+    "streams": ("mavlink/protocol/streams.py", ["tests/mavlink/test_telemetry.py", "tests/mavlink/test_stream_rates.py"]),
+    "param_protocol": ("mavlink/protocol/param_protocol.py", ["tests/mavlink/test_param_pacing.py",
+                                                              "tests/mavlink/test_mutants.py",
+                                                              "tests/mavlink/test_targeting.py"]),
+    "store": ("params/store.py", ["tests/params/test_store.py", "tests/params/test_store_temporaries.py"]),
+    "registry": ("params/registry.py", ["tests/params/test_registry.py", "tests/params/test_table.py"]),
+    "accel": ("ahrs/calibration/accel.py", ["tests/ahrs/test_calibration_accel.py", "tests/ahrs/test_calibration_fits.py"]),
+    "mag_ellipsoid": ("ahrs/calibration/mag_ellipsoid.py", ["tests/ahrs/test_calibration_mag.py"]),
+    "rest": ("ahrs/calibration/rest.py", ["tests/ahrs/test_calibration_gyro_level.py", "tests/ahrs/test_fusion_support.py",
+                                          "tests/ahrs/test_calibration_fits.py"]),
+    "lsm303": ("ahrs/drivers/lsm303.py", ["tests/ahrs/test_drivers.py"]),
+}
+
+
+def copy_repo(dest: Path) -> None:
+    """The tracked files (or, outside a git checkout, the whole tree) into `dest`."""
+    done = subprocess.run(["git", "ls-files", "-z"], cwd=ROOT, capture_output=True)
+    if done.returncode != 0:
+        shutil.copytree(ROOT, dest, ignore=shutil.ignore_patterns(".git", "mutants", "__pycache__"))
+        return
+    files = done.stdout.split(b"\0")
+    for f in filter(None, files):
+        src, dst = ROOT / f.decode(), dest / f.decode()
+        if src.is_file():
+            dst.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(src, dst)
+
+
+def configure(copy: Path, module: str, tests: list[str]) -> None:
+    tests = [t for t in tests if (copy / t).exists()]
+    with open(copy / "pyproject.toml", "a") as f:
+        f.write(f"""
+[tool.mutmut]
+source_paths = ["{module}"]
+also_copy = ["ahrs", "mavlink", "params"]
+pytest_add_cli_args = ["-n", "0", "-p", "no:cacheprovider", "-o", "addopts=", "-x", "-q", "-p", "no:timeout"]
+pytest_add_cli_args_test_selection = {tests!r}
+""".replace("'", '"'))
+
+
+def results(copy: Path) -> dict[str, list[str]]:
+    out = subprocess.run(["mutmut", "results", "--all", "true"], cwd=copy, capture_output=True, text=True).stdout
+    by: dict[str, list[str]] = {}
+    for line in out.splitlines():
+        if ":" in line:
+            name, status = line.strip().rsplit(": ", 1)
+            by.setdefault(status, []).append(name)
+    return by
+
+
+def run(key: str, workdir: Path, children: int) -> dict[str, list[str]]:
+    module, tests = MODULES[key]
+    copy = workdir / key
+    shutil.rmtree(copy, ignore_errors=True)
+    copy_repo(copy)
+    configure(copy, module, tests)
+    subprocess.run(["mutmut", "run", "--max-children", str(children)], cwd=copy, stdout=subprocess.DEVNULL,
+                   stderr=subprocess.DEVNULL, env=dict(os.environ, MAVLINK20="1"))
+    return results(copy)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("keys", nargs="*", help=f"modules to run (default all): {', '.join(MODULES)}")
+    ap.add_argument("--list", action="store_true")
+    ap.add_argument("--workdir", default=None, help="where the copies go (default: a temporary directory)")
+    ap.add_argument("--children", type=int, default=1, help="parallel mutants (default 1: a shared machine)")
+    args = ap.parse_args()
+    if args.list:
+        for k, (m, t) in MODULES.items():
+            print(f"{k:15} {m:40} {' '.join(t)}")
+        return 0
+    if shutil.which("mutmut") is None:
+        print("mutmut is not installed: pip install -e '.[mutation]'", file=sys.stderr)
+        return 2
+    workdir = Path(args.workdir or tempfile.mkdtemp(prefix="minimu-mutation-"))
+    print(f"| module | mutants | killed | survived | no tests | timeout | kill rate |\n|---|---|---|---|---|---|---|")
+    survivors = {}
+    for key in args.keys or list(MODULES):
+        by = run(key, workdir, args.children)
+        n = sum(len(v) for v in by.values())
+        killed, surv, none = len(by.get("killed", [])), len(by.get("survived", [])), len(by.get("no tests", []))
+        tout = len(by.get("timeout", []))
+        rate = (killed + tout) / max(1, n - none)
+        print(f"| {MODULES[key][0]} | {n} | {killed} | {surv} | {none} | {tout} | {rate:.0%} |", flush=True)
+        survivors[key] = by.get("survived", []) + by.get("no tests", [])
+    for key, names in survivors.items():
+        if names:
+            print(f"\n{key}: {len(names)} not killed (diff: cd {workdir / key} && mutmut show NAME)")
+            for n in names:
+                print("  " + n)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,64 @@
+"""Mounting (AHRS_ORIENT) against a hand-written table (issue 14): for every MAV_SENSOR_ORIENTATION
+value, where the vehicle's forward and down axes lie in the MinIMU-9's sensor frame.
+
+Worked out by hand, never with frames.mounting(): the flat board (orientation 0) has sensor X
+forward, Y left, Z up (reference/minimu9.md §6), so vehicle forward = +X and vehicle down = -Z.
+An orientation rotates the board relative to the vehicle as ArduPilot's rotate() does (roll, then
+pitch, then yaw of the board; e.g. YAW_90 turns the board's arrow to the vehicle's right, so the
+vehicle's forward is the board's left = sensor +Y; ROLL_180 turns it over, so down is sensor +Z).
+"""
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from ahrs import frames, quat
+
+H = math.sqrt(0.5)
+# orientation: (name, vehicle forward in sensor axes, vehicle down in sensor axes)
+TABLE = {
+    0: ("NONE", (1, 0, 0), (0, 0, -1)),
+    1: ("YAW_45", (H, H, 0), (0, 0, -1)),
+    2: ("YAW_90", (0, 1, 0), (0, 0, -1)),
+    3: ("YAW_135", (-H, H, 0), (0, 0, -1)),
+    4: ("YAW_180", (-1, 0, 0), (0, 0, -1)),
+    5: ("YAW_225", (-H, -H, 0), (0, 0, -1)),
+    6: ("YAW_270", (0, -1, 0), (0, 0, -1)),
+    7: ("YAW_315", (H, -H, 0), (0, 0, -1)),
+    8: ("ROLL_180", (1, 0, 0), (0, 0, 1)),
+    9: ("ROLL_180_YAW_45", (H, -H, 0), (0, 0, 1)),
+    10: ("ROLL_180_YAW_90", (0, -1, 0), (0, 0, 1)),
+    11: ("ROLL_180_YAW_135", (-H, -H, 0), (0, 0, 1)),
+    12: ("PITCH_180", (-1, 0, 0), (0, 0, 1)),
+    13: ("ROLL_180_YAW_225", (-H, H, 0), (0, 0, 1)),
+    14: ("ROLL_180_YAW_270", (0, 1, 0), (0, 0, 1)),
+    15: ("ROLL_180_YAW_315", (H, H, 0), (0, 0, 1)),
+    16: ("ROLL_90", (1, 0, 0), (0, -1, 0)),
+    17: ("ROLL_90_YAW_45", (H, 0, -H), (0, -1, 0)),
+    18: ("ROLL_90_YAW_90", (0, 0, -1), (0, -1, 0)),
+    19: ("ROLL_90_YAW_135", (-H, 0, -H), (0, -1, 0)),
+    20: ("ROLL_270", (1, 0, 0), (0, 1, 0)),
+    21: ("ROLL_270_YAW_45", (H, 0, H), (0, 1, 0)),
+    22: ("ROLL_270_YAW_90", (0, 0, 1), (0, 1, 0)),
+    23: ("ROLL_270_YAW_135", (-H, 0, H), (0, 1, 0)),
+    24: ("PITCH_90", (0, 0, -1), (-1, 0, 0)),
+    25: ("PITCH_270", (0, 0, 1), (1, 0, 0)),
+}
+
+
+def test_the_table_covers_every_orientation_by_name():
+    assert {k: v[0] for k, v in TABLE.items()} == {k: v[0] for k, v in frames.ORIENTATIONS.items()}
+
+
+@pytest.mark.parametrize("orientation", sorted(TABLE))
+def test_vehicle_axes_land_on_the_sensor_axes_of_the_table(orientation):
+    _, forward_s, down_s = TABLE[orientation]
+    q_sensor_body = frames.mounting(orientation)          # FRD body vectors into the sensor frame
+    assert quat.rotate(q_sensor_body, (1.0, 0.0, 0.0)) == pytest.approx(forward_s, abs=1e-9)
+    assert quat.rotate(q_sensor_body, (0.0, 0.0, 1.0)) == pytest.approx(down_s, abs=1e-9)
+    # right = down × forward (FRD is right-handed), so a mirrored table could not pass either
+    right_s = quat.rotate(q_sensor_body, (0.0, 1.0, 0.0))
+    d, f = down_s, forward_s
+    assert right_s == pytest.approx((d[1] * f[2] - d[2] * f[1], d[2] * f[0] - d[0] * f[2],
+                                     d[0] * f[1] - d[1] * f[0]), abs=1e-9)
