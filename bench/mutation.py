@@ -4,6 +4,7 @@ in a throw-away copy of the repository (nothing is written here), niced: the mac
 
     nice -n 10 python bench/mutation.py                  # every module below (tens of minutes)
     nice -n 10 python bench/mutation.py signing frames   # some of them (by key)
+    nice -n 10 python bench/mutation.py --listed         # the issue's 15 hand-made mutants
     python bench/mutation.py --list
 
 Prints, per module: mutants, killed, survived, no tests, timeouts, and the kill rate
@@ -43,6 +44,87 @@ MODULES: dict[str, tuple[str, list[str]]] = {
                                           "tests/ahrs/test_calibration_fits.py"]),
     "lsm303": ("ahrs/drivers/lsm303.py", ["tests/ahrs/test_drivers.py"]),
 }
+
+
+# The issue's hand-made mutants (issue 14 part 4): (name, file, original, mutated, tests to run).
+# Each is applied alone to a fresh copy; "killed" means the selected tests fail.
+LISTED: list[tuple[str, str, str, str, list[str]]] = [
+    ("only 3 of the 6 signature bytes compared", "mavlink/protocol/signing.py",
+     "if not hmac.compare_digest(expected, bytes(frame[-6:])):",
+     "if not hmac.compare_digest(expected[:3], bytes(frame[-6:-3])):", ["tests/mavlink/test_signing.py"]),
+    ("a frame exactly at the replay floor accepted", "mavlink/protocol/signing.py",
+     "if ts <= self.replay_floor:", "if ts < self.replay_floor:", ["tests/mavlink/test_signing.py"]),
+    ("a broadcast SETUP_SIGNING accepted", "mavlink/protocol/signing.py",
+     "if m.target_system != ids.sysid or m.target_component not in (0, ids.compid):",
+     "if m.target_system not in (0, ids.sysid) or m.target_component not in (0, ids.compid):",
+     ["tests/mavlink/test_signing.py", "tests/mavlink/test_targeting.py", "tests/mavlink/test_network_targets.py"]),
+    ("the mounting rotation applied backwards", "ahrs/frames.py",
+     "return quat.normalize(quat.mul(SENSOR_FROM_FLAT_BODY, quat.conj(r)))",
+     "return quat.normalize(quat.mul(SENSOR_FROM_FLAT_BODY, r))",
+     ["tests/ahrs/test_frames_trim.py", "tests/ahrs/test_mounting_table.py", "tests/mavlink/test_telemetry.py"]),
+    ("the refused-set PARAM_VALUE sent only to the requester", "mavlink/protocol/param_protocol.py",
+     "            self._error(inbound, name, index, code)\n            self.service.broadcast(self.value_message(index))",
+     "            self._error(inbound, name, index, code)\n            self.service.reply(inbound, self.value_message(index))",
+     ["tests/mavlink/test_param_protocol.py", "tests/mavlink/test_network_targets.py"]),
+    ("empty replay cells read as zeros", "ahrs/replay.py",
+     "    if not (a or b or c):\n        return None", "    if not (a or b or c):\n        a = b = c = '0'",
+     ["tests/ahrs/test_replay.py", "tests/ahrs/test_calibration_fits.py"]),
+    ("a long gap flagged but not clamped (paper filter)", "ahrs/fusion/paper.py",
+     "dt, self._dt_clamped = s.max_dt_s, True", "self._dt_clamped = True",
+     ["tests/ahrs/test_fusion.py", "tests/ahrs/test_paper_equations.py"]),
+    ("a long gap flagged but not clamped (quaternion filter)", "ahrs/fusion/quaternion.py",
+     "            self._dt_clamped = True\n            return self.settings.max_dt_s",
+     "            self._dt_clamped = True\n            return dt",
+     ["tests/ahrs/test_fusion.py", "tests/ahrs/test_paper_equations.py"]),
+    ("the dip test removed from magnetic-disturbance rejection", "ahrs/fusion/quaternion.py",
+     "if ref_n > 0.0 and abs(cn - ref_n) < s.mag_norm_th * ref_n and abs(cd - self._mag_ref_dip) < s.mag_dip_th_rad:",
+     "if ref_n > 0.0 and abs(cn - ref_n) < s.mag_norm_th * ref_n:",
+     ["tests/ahrs/test_fusion.py", "tests/ahrs/test_calibration_fits.py"]),
+    ("the rest-bias commit delay removed", "ahrs/calibration/rest.py",
+     "while self._delay_s > self.delay_s:", "while self._delay:",
+     ["tests/ahrs/test_calibration_gyro_level.py", "tests/ahrs/test_fusion.py", "tests/ahrs/test_calibration_fits.py"]),
+    ("the six-pose duplicate-pose check removed", "ahrs/calibration/accel.py",
+     "dup = _duplicate_pair(targets) or _duplicate_pair(means)", "dup = None",
+     ["tests/ahrs/test_calibration_accel.py", "tests/ahrs/test_calibration_fits.py"]),
+    ("eq. 11 replaced", "ahrs/fusion/paper.py",
+     "return math.asin(max(-1.0, min(1.0, a[1] / g_m_s2)))", "return math.atan2(a[1], a[2])",
+     ["tests/ahrs/test_fusion.py", "tests/ahrs/test_paper_experiments.py", "tests/ahrs/test_paper_equations.py"]),
+    ("Table III's X = 0 rows swapped", "ahrs/fusion/paper.py",
+     "        if y < 0.0:\n            return 90.0\n        return 270.0 if y > 0.0 else 0.0",
+     "        if y < 0.0:\n            return 270.0\n        return 90.0 if y > 0.0 else 0.0",
+     ["tests/ahrs/test_fusion.py", "tests/ahrs/test_paper_experiments.py", "tests/ahrs/test_paper_equations.py"]),
+    ("eq. 16 roll/pitch weights swapped (P1 for P2)", "ahrs/fusion/paper.py",
+     "                a[0] = _wrap(a[0] + p2 * _wrap(roll - a[0]))\n                a[1] = a[1] + p2 * (pitch - a[1])",
+     "                a[0] = _wrap(a[0] + s.p1 * _wrap(roll - a[0]))\n                a[1] = a[1] + s.p1 * (pitch - a[1])",
+     ["tests/ahrs/test_fusion.py", "tests/ahrs/test_paper_experiments.py", "tests/ahrs/test_paper_equations.py"]),
+    ("eq. 5's clamp on Y removed", "ahrs/calibration/mag_planar.py",
+     "y_sf = max(1.0, dx / dy)", "y_sf = dx / dy",
+     ["tests/ahrs/test_calibration_mag.py", "tests/ahrs/test_paper_equations.py"]),
+]
+
+
+def run_listed(workdir: Path) -> int:
+    """Apply each LISTED mutant alone to a fresh copy and run its tests; print the table."""
+    print("| mutant | module | killed |\n|---|---|---|")
+    killed_n = 0
+    for name, path, old, new, tests in LISTED:
+        copy = workdir / "listed"
+        shutil.rmtree(copy, ignore_errors=True)
+        copy_repo(copy)
+        src = (copy / path).read_text()
+        if src.count(old) != 1:
+            print(f"| {name} | {path} | (original text not found once: {src.count(old)}) |")
+            continue
+        (copy / path).write_text(src.replace(old, new))
+        tests = [t for t in tests if (copy / t).exists()]
+        done = subprocess.run([sys.executable, "-m", "pytest", "-x", "-q", "-n", "0", "-p", "no:cacheprovider",
+                               "-o", "addopts=", *tests], cwd=copy, capture_output=True, text=True,
+                              env=dict(os.environ, MAVLINK20="1", PYTHONPATH=str(copy)))
+        killed = done.returncode != 0
+        killed_n += killed
+        print(f"| {name} | {path} | {'yes' if killed else 'NO (survived)'} |", flush=True)
+    print(f"\n{killed_n} of {len(LISTED)} killed")
+    return 0
 
 
 def copy_repo(dest: Path) -> None:
@@ -96,6 +178,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("keys", nargs="*", help=f"modules to run (default all): {', '.join(MODULES)}")
     ap.add_argument("--list", action="store_true")
+    ap.add_argument("--listed", action="store_true", help="the issue's hand-made mutants instead of mutmut's")
     ap.add_argument("--workdir", default=None, help="where the copies go (default: a temporary directory)")
     ap.add_argument("--children", type=int, default=1, help="parallel mutants (default 1: a shared machine)")
     args = ap.parse_args()
@@ -103,6 +186,8 @@ def main() -> int:
         for k, (m, t) in MODULES.items():
             print(f"{k:15} {m:40} {' '.join(t)}")
         return 0
+    if args.listed:
+        return run_listed(Path(args.workdir or tempfile.mkdtemp(prefix="minimu-mutation-")))
     if shutil.which("mutmut") is None:
         print("mutmut is not installed: pip install -e '.[mutation]'", file=sys.stderr)
         return 2

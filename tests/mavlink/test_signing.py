@@ -21,6 +21,7 @@ from mavlink.unit.compose import UnitOptions, build_unit
 from params.registry import Registry
 from tests.support import signer
 from tests.support.rawpeer import RawPeer
+from tests.support.recv import recv_match_until
 
 KEY = bytes(range(1, 33))
 OTHER = bytes(range(101, 133))
@@ -125,6 +126,27 @@ def test_valid_forged_replayed_and_stale_frames():
     # a new stream (another link id) more than a minute behind us is refused [DG-sig]
     assert s.check(signer.signed_frame(_param_set(0.3), KEY, t0 - 61 * 100_000, link_id=7)) is sg.Sig.STALE
     assert s.check(signer.signed_frame(_param_set(0.3), KEY, t0 - 30 * 100_000, link_id=8)) is sg.Sig.VALID
+
+
+@pytest.mark.parametrize("i", range(6))
+def test_every_one_of_the_six_signature_bytes_is_checked(i):
+    s = sg.Signing(None, wall_s=lambda: WALL)
+    s.set_key(KEY)
+    frame = bytearray(signer.signed_frame(_param_set(0.1), KEY, signer.ticks(WALL)))
+    frame[len(frame) - 6 + i] ^= 0x80
+    assert s.check(bytes(frame)) is sg.Sig.BAD
+    assert s.check(signer.signed_frame(_param_set(0.1), KEY, signer.ticks(WALL) + 1)) is sg.Sig.VALID
+
+
+def test_a_frame_exactly_at_the_replay_floor_is_refused(tmp_path):
+    floor = signer.ticks(WALL)
+    store = sg.KeyStore(tmp_path)
+    store.save(sg.KeyRecord(KEY, floor))                  # the bound stored before a restart
+    s = sg.Signing(store, wall_s=lambda: WALL)
+    assert s.replay_floor == floor
+    assert s.check(signer.signed_frame(_param_set(0.1), KEY, floor)) is sg.Sig.REPLAY
+    assert s.check(signer.signed_frame(_param_set(0.1), KEY, floor - 1, link_id=3)) is sg.Sig.REPLAY
+    assert s.check(signer.signed_frame(_param_set(0.1), KEY, floor + 1)) is sg.Sig.VALID
 
 
 def test_a_forged_future_timestamp_does_not_lock_out_the_genuine_sender():
@@ -295,13 +317,8 @@ def test_pymavlink_ground_station_with_the_key_interoperates(tmp_path):
         gcs.setup_signing(KEY, sign_outgoing=True, allow_unsigned_callback=lambda *_: False)
         gcs.mav.heartbeat_send(6, 8, 0, 0, 0)
         gcs.mav.param_set_send(1, 1, b"MAG_DECL", 0.125, M.MAV_PARAM_TYPE_REAL32)
-        got = None
-        import time
-        deadline = time.monotonic() + 5
-        while got is None and time.monotonic() < deadline:
-            m = gcs.recv_match(type="PARAM_VALUE", blocking=True, timeout=1)
-            if m is not None and m.param_id == "MAG_DECL" and abs(m.param_value - 0.125) < 1e-6:
-                got = m
-        assert got is not None and got.get_signed()
+        got = recv_match_until(gcs, 30.0, "the signed MAG_DECL = 0.125", type="PARAM_VALUE",
+                               condition=lambda m: m.param_id == "MAG_DECL" and abs(m.param_value - 0.125) < 1e-6)
+        assert got.get_signed()
         assert gcs.mav.signing.goodsig_count > 0 and gcs.mav.signing.badsig_count == 0
         gcs.close()
