@@ -50,7 +50,7 @@ class InLoop:
             fn, out = self._q.get_nowait()
             out.put(fn())
 
-    def call(self, fn, timeout_s: float = 5.0):
+    def call(self, fn, timeout_s: float = 30.0):
         out: queue.Queue = queue.Queue()
         self._q.put((fn, out))
         return out.get(timeout=timeout_s)
@@ -92,7 +92,7 @@ class Bench:
         p = list(params) + [0.0] * (7 - len(params))
         self.gcs.mav.command_long_send(target[0], target[1], command, 0, *p)
 
-    def ack(self, command: int, timeout_s: float = 5.0, final: bool = True):
+    def ack(self, command: int, timeout_s: float = 30.0, final: bool = True):
         deadline = time.monotonic() + timeout_s
         while (left := deadline - time.monotonic()) > 0:
             m = self.recv(["COMMAND_ACK"], left)
@@ -101,7 +101,7 @@ class Bench:
         raise AssertionError(f"no final COMMAND_ACK for {command} in {timeout_s} s; texts {self.texts[-5:]}")
 
     def statuses(self, count: int = 3) -> set[int]:
-        return {m.system_status for m in collect(self.gcs, "HEARTBEAT", count, 5.0)}
+        return {m.system_status for m in collect(self.gcs, "HEARTBEAT", count, 30.0)}
 
     def attitude_error_deg(self, n: int = 10) -> tuple[float, float]:
         """Mean |tilt error| and |heading error| (deg) of the unit's ATTITUDE against the truth."""

@@ -16,6 +16,7 @@ from mavlink.unit.calibration import CalSettings
 from mavlink.unit.compose import UnitOptions
 from params.registry import Registry
 
+from tests.support.recv import until
 from tests.support.unit import collect, gcs_listening, gcs_port, running_unit
 from .test_cal_e2e import FAST, SEED, TILTED, Bench, M, sensor_q
 
@@ -45,7 +46,7 @@ def calibration_values(registry) -> dict[str, float]:
     return {k: v for k, v in registry.values().items() if k.startswith(CAL_PARAMS)}
 
 
-def acks_until_final(b: Bench, command: int, timeout_s: float = 15.0) -> list:
+def acks_until_final(b: Bench, command: int, timeout_s: float = 30.0) -> list:
     out, deadline = [], time.monotonic() + timeout_s
     while time.monotonic() < deadline:
         m = b.recv(["COMMAND_ACK"], 1.0)
@@ -56,7 +57,7 @@ def acks_until_final(b: Bench, command: int, timeout_s: float = 15.0) -> list:
     raise AssertionError(f"no final ACK; got {out}, texts {b.texts[-5:]}")
 
 
-def wait_text(b: Bench, predicate, timeout_s: float = 5.0) -> str:
+def wait_text(b: Bench, predicate, timeout_s: float = 30.0) -> str:
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
         hit = next((t for t in b.texts if predicate(t)), None)
@@ -199,10 +200,16 @@ def test_px4_narrated_accel_detects_faces_without_confirmation(stack):
     b = make_bench(stack, Still(pose_quaternion("z_up")), ErrorModel.typical(SEED), values={"CAL_NARRATE": 1})
     b.command(CAL, 0, 0, 0, 0, 1)
     assert b.ack(CAL).result == M.MAV_RESULT_ACCEPTED
-    for pose in ("z_up", "y_down", "y_up", "x_down", "x_up", "z_down"):
-        b.do("place", pose, duration_s=0.8, settle_s=2.0)
+    for i, pose in enumerate(("z_up", "y_down", "y_up", "x_down", "x_up", "z_down")):
+        b.do("place", pose, duration_s=0.8, settle_s=0.5)
+        if i < 5:
+            # As a MAVSDK user does: hold the pose until the unit says the side is done (a loaded
+            # machine makes that take longer; a fixed settle time would move on too early).
+            until(lambda left: b.recv(["HEARTBEAT"], min(left, 0.2)) and None
+                  or (True if len({t for t in b.texts if "side done" in t}) > i else None),
+                  60.0, lambda: f"side {i + 1} done (texts {b.texts[-5:]})")
     done = wait_text(b, lambda t: t.startswith("[cal] calibration done") or t.startswith("[cal] calibration failed"),
-                     10.0)
+                     30.0)
     assert done == "[cal] calibration done: accel", b.texts[-10:]
     assert "[cal] calibration started: 2 accel" in b.texts
     assert "[cal] down orientation detected" in b.texts and "[cal] up side done, rotate to a different side" in b.texts

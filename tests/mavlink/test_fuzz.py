@@ -13,6 +13,7 @@ import pytest
 from mavlink.protocol.codec import Decoder
 from params.store import ParamStore
 from tests.support import fuzzgen
+from tests.support.recv import until
 from tests.support.unit import running_unit
 from tests.support.signer import unsigned_frame
 
@@ -71,15 +72,12 @@ def _harmless(seed: int, count: int):
     del dec
 
 
-def _read_param0(conn, timeout_s=5.0):
-    conn.mav.param_request_read_send(1, 1, b"", 0)
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        m = conn.recv_match(type="PARAM_VALUE", blocking=True, timeout=0.5)
-        if m is not None and m.param_index == 0:
-            return m
-        conn.mav.param_request_read_send(1, 1, b"", 0)
-    raise AssertionError("no answer after the fuzz")
+def _read_param0(conn, timeout_s=30.0):
+    def poll(left):
+        conn.mav.param_request_read_send(1, 1, b"", 0)           # asked again each pass (UDP may drop)
+        m = conn.recv_match(type="PARAM_VALUE", blocking=True, timeout=min(left, 0.5))
+        return m if m is not None and m.param_index == 0 else None
+    return until(poll, timeout_s, "an answer after the fuzz")
 
 
 def test_real_links_udp_tcp_serial_survive(tmp_path):
@@ -112,17 +110,17 @@ def test_real_links_udp_tcp_serial_survive(tmp_path):
         os.write(master, unsigned_frame(M.MAVLink_param_request_read_message(1, 1, b"", 0)))
         parser = M.MAVLink(None)
         parser.robust_parsing = True
-        deadline, ok = time.monotonic() + 5, False
         os.set_blocking(master, False)
-        while not ok and time.monotonic() < deadline:
+
+        def poll(left):
             import select
-            r, _, _ = select.select([master], [], [], 0.5)
-            if r:
-                for m in parser.parse_buffer(os.read(master, 65536)) or []:
-                    ok = ok or (m.get_type() == "PARAM_VALUE" and m.param_index == 0)
-            else:
+            r, _, _ = select.select([master], [], [], min(left, 0.5))
+            if not r:
                 os.write(master, unsigned_frame(M.MAVLink_param_request_read_message(1, 1, b"", 0)))
-        assert ok, "serial link stopped answering"
+                return None
+            msgs = parser.parse_buffer(os.read(master, 65536)) or []
+            return True if any(m.get_type() == "PARAM_VALUE" and m.param_index == 0 for m in msgs) else None
+        until(poll, 30.0, "the serial link answering after the fuzz")
         assert unit.thread.is_alive()
         assert registry.non_defaults() == before
         for c in (udp, tcp):

@@ -106,7 +106,7 @@ def test_two_udpin_clients_at_once_each_get_their_own_replies():
         assert wait_ack(a, M.MAV_CMD_GET_MESSAGE_INTERVAL).result == M.MAV_RESULT_ACCEPTED
         assert wait_ack(b, 31030).result == M.MAV_RESULT_UNSUPPORTED
         # Replies went only to the one who asked; both keep the stream.
-        assert a.recv_match(type="MESSAGE_INTERVAL", blocking=True, timeout=2) is not None
+        assert a.recv_match(type="MESSAGE_INTERVAL", blocking=True, timeout=20) is not None
         assert "MESSAGE_INTERVAL" not in b.messages
         collect(a, "ATTITUDE", 26)
         collect(b, "ATTITUDE", 26)

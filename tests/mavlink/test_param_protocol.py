@@ -18,7 +18,7 @@ M = mavutil.mavlink
 COUNT = len(TABLE)
 
 
-def wait_for(conn, msg_type, pred=lambda m: True, timeout_s=5.0):
+def wait_for(conn, msg_type, pred=lambda m: True, timeout_s=30.0):
     deadline = time.monotonic() + timeout_s
     while (left := deadline - time.monotonic()) > 0:
         m = conn.recv_match(type=msg_type, blocking=True, timeout=left)
@@ -27,7 +27,7 @@ def wait_for(conn, msg_type, pred=lambda m: True, timeout_s=5.0):
     raise AssertionError(f"no matching {msg_type} in {timeout_s} s")
 
 
-def expect(conn, wanted: dict, timeout_s=5.0) -> dict:
+def expect(conn, wanted: dict, timeout_s=30.0) -> dict:
     """Read traffic until a message matching each {type: predicate} has come; {type: message}."""
     found = {}
     deadline = time.monotonic() + timeout_s

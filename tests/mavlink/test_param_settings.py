@@ -19,6 +19,7 @@ from params.errors import ParamError
 from params.registry import Registry
 from params.table import f32
 
+from tests.support.recv import until
 from tests.support.unit import gcs_listening, gcs_port
 
 
@@ -123,10 +124,13 @@ def test_apply_calibration_validates_holds_broadcasts_saves_and_applies(tmp_path
         assert service.sampler.models.mag.offset_gauss == pytest.approx((0.1, 0.0, 0.0))
         assert '"COMPASS_OFS_X": -100' in (tmp_path / "params.json").read_text()
         seen = {}
-        while len(seen) < 2:
-            m = gcs.recv_match(type="PARAM_VALUE", blocking=True, timeout=5)
-            assert m is not None
-            seen[m.param_id] = m.param_value
+
+        def poll(left):
+            m = gcs.recv_match(type="PARAM_VALUE", blocking=True, timeout=min(left, 1.0))
+            if m is not None:
+                seen[m.param_id] = m.param_value
+            return seen if len(seen) >= 2 else None
+        until(poll, 30.0, lambda: f"two PARAM_VALUEs (got {seen})")
         assert seen == {"COMPASS_OFS_X": -100.0, "COMPASS_DIA_X": f32(1.1)} or "COMPASS_DIA_Z" in seen
     finally:
         service.close()

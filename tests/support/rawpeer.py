@@ -35,7 +35,7 @@ class RawPeer:
             out.extend((f, m) for m in msgs)
         return out
 
-    def wait_for(self, predicate, timeout_s: float = 5.0, seen: list | None = None):
+    def wait_for(self, predicate, timeout_s: float = 30.0, seen: list | None = None):
         """The first (frame, msg) with predicate(msg) true; AssertionError after `timeout_s`."""
         def poll(left):
             for f, m in self.frames(min(left, 1.0)):

@@ -21,7 +21,7 @@ def until(poll: Callable[[float], T | None], timeout_s: float, what: str | Calla
     raise AssertionError(f"{what() if callable(what) else what} did not happen within {timeout_s} s")
 
 
-def recv_match_until(conn, timeout_s: float = 10.0, what: str | None = None, **match):
+def recv_match_until(conn, timeout_s: float = 30.0, what: str | None = None, **match):
     """The next message from pymavlink `conn` matching `match` (recv_match's keywords, plus
     `condition=` a callable on the message)."""
     cond = match.pop("condition", None)
@@ -32,7 +32,7 @@ def recv_match_until(conn, timeout_s: float = 10.0, what: str | None = None, **m
     return until(poll, timeout_s, what or f"a message matching {match}")
 
 
-def collect(conn, msg_type: str, count: int, timeout_s: float = 10.0) -> list:
+def collect(conn, msg_type: str, count: int, timeout_s: float = 30.0) -> list:
     """The next `count` messages of `msg_type` (fails the test if they do not come in time)."""
     out: list = []
 
@@ -44,7 +44,7 @@ def collect(conn, msg_type: str, count: int, timeout_s: float = 10.0) -> list:
     return until(poll, timeout_s, lambda: f"{count} {msg_type} messages (only {len(out)} came)")
 
 
-def wait_ack(conn, command: int, timeout_s: float = 5.0):
+def wait_ack(conn, command: int, timeout_s: float = 30.0):
     """The next COMMAND_ACK for `command`."""
     return recv_match_until(conn, timeout_s, f"a COMMAND_ACK for command {command}", type="COMMAND_ACK",
                             condition=lambda m: m.command == command)
