@@ -62,3 +62,9 @@ def test_vehicle_axes_land_on_the_sensor_axes_of_the_table(orientation):
     d, f = down_s, forward_s
     assert right_s == pytest.approx((d[1] * f[2] - d[2] * f[1], d[2] * f[0] - d[0] * f[2],
                                      d[0] * f[1] - d[1] * f[0]), abs=1e-9)
+
+
+@pytest.mark.parametrize("bad", [26, -1, 100])
+def test_an_unknown_orientation_is_refused_by_number(bad):
+    with pytest.raises(ValueError, match=f"unknown mounting orientation {bad}"):
+        frames.mounting(bad)
