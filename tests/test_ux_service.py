@@ -10,7 +10,7 @@ import pytest
 
 from mavlink.cli import main
 from mavlink.cli.service import UnitSpec
-from tests.support.needs import program
+from tests.support.needs import program, run_unprivileged
 
 
 def unit_text(capsys, *extra: str) -> str:
@@ -81,13 +81,21 @@ def test_dry_run_changes_nothing(fake_systemctl, tmp_path, capsys):
     assert not unit_dir.exists() and not fake_systemctl.exists()
 
 
-def test_install_without_permission_says_use_sudo(tmp_path, caplog):
-    if os.geteuid() == 0:
-        pytest.skip("root can write anywhere")
-    locked = tmp_path / "locked"
-    locked.mkdir(mode=0o500)
-    assert main(["--no-config", "service", "install", "--unit-dir", str(locked)]) == 1
-    assert "sudo" in caplog.text
+def test_install_without_permission_says_use_sudo():
+    """Without the power to ignore permissions (tests.support.needs.run_unprivileged; root writes anywhere)."""
+    done = run_unprivileged("""
+import os, sys, tempfile
+from mavlink.cli import main
+d = tempfile.mkdtemp()
+locked = os.path.join(d, "locked")
+os.mkdir(locked, 0o500)
+rc = main(["--no-config", "service", "install", "--unit-dir", locked])
+os.rmdir(locked)
+os.rmdir(d)
+print("rc", rc)
+""")
+    assert "rc 1" in done.stdout, done.stdout + done.stderr
+    assert "sudo" in done.stdout + done.stderr
 
 
 def test_help_is_complete():

@@ -20,6 +20,7 @@ from mavlink.protocol.links import open_link, parse_link
 from mavlink.unit.compose import UnitOptions, build_unit
 from params.registry import Registry
 from tests.support import signer
+from tests.support.needs import run_unprivileged
 from tests.support.rawpeer import RawPeer
 from tests.support.recv import recv_match_until
 
@@ -86,13 +87,20 @@ def test_a_corrupt_key_file_fails_closed(tmp_path, content):
     assert sg.accept(23, sg.Sig.NONE, False, s.on) is sg.Verdict.REJECT
 
 
-@pytest.mark.skipif(os.geteuid() == 0, reason="root reads any file")
-def test_an_unreadable_key_file_fails_closed(tmp_path):
-    store = sg.KeyStore(tmp_path)
-    store.save(sg.KeyRecord(KEY, 5))
-    os.chmod(store.path, 0)
-    s = sg.Signing(store)
-    assert s.broken and s.on and s.key is None
+def test_an_unreadable_key_file_fails_closed():
+    """Without the power to ignore permissions (tests.support.needs.run_unprivileged; root reads any file)."""
+    done = run_unprivileged("""
+import os, shutil, tempfile
+from mavlink.protocol import signing as sg
+d = tempfile.mkdtemp()
+store = sg.KeyStore(d)
+store.save(sg.KeyRecord(bytes(range(1, 33)), 5))
+os.chmod(store.path, 0)
+s = sg.Signing(store)
+print(bool(s.broken), s.on, s.key is None)
+shutil.rmtree(d)
+""")
+    assert done.stdout.split() == ["True", "True", "True"], done.stderr
 
 
 def test_all_zero_key_disables_and_removes_the_file(tmp_path):

@@ -46,3 +46,23 @@ def program(name: str) -> str:
     if path is None:
         absent(f"{name} is not installed")
     return path
+
+
+def run_unprivileged(code: str, timeout_s: float = 120.0):
+    """Run Python `code` in a fresh interpreter without the power to ignore file permissions, so
+    permission checks are tested rather than skipped when the suite runs as root (CI containers
+    do). As root, the child drops CAP_DAC_OVERRIDE and CAP_DAC_READ_SEARCH from its bounding set
+    before exec (prctl PR_CAPBSET_DROP): it stays uid 0 (its interpreter may live in /root) but
+    owner/group/other bits now bind it like anyone else."""
+    import ctypes
+    import subprocess
+
+    def drop():
+        if os.geteuid() == 0:
+            libc = ctypes.CDLL(None, use_errno=True)
+            for cap in (1, 2):                          # CAP_DAC_OVERRIDE, CAP_DAC_READ_SEARCH
+                if libc.prctl(24, cap, 0, 0, 0) != 0:   # PR_CAPBSET_DROP
+                    raise OSError(ctypes.get_errno(), "cannot drop the file-permission override")
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=timeout_s,
+                          env=env, preexec_fn=drop)
