@@ -8,7 +8,6 @@ wait is a recv on real traffic with a deadline.
 from __future__ import annotations
 
 import math
-import queue
 import time
 
 import numpy as np
@@ -21,7 +20,7 @@ from ahrs.sim.operator import ACCELCAL_POSES
 from mavlink.unit.calibration import CalSettings
 from mavlink.unit.compose import UnitOptions
 
-from tests.support.unit import collect, gcs_listening, gcs_port, mavutil, running_unit
+from tests.support.unit import InLoop, collect, gcs_listening, gcs_port, mavutil, running_unit  # noqa: F401
 
 M = mavutil.mavlink
 # Short windows so the suite stays fast; the gyro keeps its 200 samples (0.01 °/s, SPEC §2.3).
@@ -36,24 +35,6 @@ FAST_HEADING = {"AHRS_QF_TAU_MAG": 1.0, "AHRS_QF_TAU_ACC": 1.0}
 
 def sensor_q(q_body):
     return quat.mul(q_body, quat.conj(frames.mounting(0)))
-
-
-class InLoop:
-    """Runs operator actions inside the service loop: the simulator's motion has one writer."""
-
-    def __init__(self, service):
-        self._q: queue.Queue = queue.Queue()
-        service.sampler.listeners.append(self._run)
-
-    def _run(self, _sample) -> None:
-        while not self._q.empty():
-            fn, out = self._q.get_nowait()
-            out.put(fn())
-
-    def call(self, fn, timeout_s: float = 30.0):
-        out: queue.Queue = queue.Queue()
-        self._q.put((fn, out))
-        return out.get(timeout=timeout_s)
 
 
 class Bench:

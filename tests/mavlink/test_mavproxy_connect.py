@@ -17,12 +17,16 @@ COMPLAINTS = ("Traceback", "Exception", "Error", "no link", "link 1 down", "fenc
 
 def test_mavproxy_connects_shows_attitude_and_does_not_complain(tmp_path):
     q_body = quat.from_euler_zyx(0.0, 0.0, 1.0)                # yaw 57.3°
-    with running_unit(["udpin:127.0.0.1:0"], motion=Still(quat.mul(q_body, quat.conj(frames.mounting(0))))) as unit:
+    with running_unit(["udpin:127.0.0.1:0"], motion=Still(quat.mul(q_body, quat.conj(frames.mounting(0)))),
+                      in_loop=True) as unit:
         mp = MavProxy(f"udpout:127.0.0.1:{unit.link_port()}", tmp_path)
         try:
             mp.wait_for("Detected vehicle 1:1")
             mp.wait_for("online system 1")
-            mp.wait_for("AHRS converged")              # our STATUSTEXT, shown as "AP: ..."
+            # Our STATUSTEXT, shown as "AP: ...". ("AHRS converged" is said once, maybe before
+            # MAVProxy is online on a loaded machine: a text sent now is the deterministic check.)
+            unit.call(lambda: unit.service.send_statustext("minimu-ahrs test: hello", 6))
+            mp.wait_for("AP: minimu-ahrs test: hello")
             mp.send("status ATTITUDE")
             line = mp.wait_for("ATTITUDE {")
             yaw = float(line.split("yaw : ")[1].split(",")[0])

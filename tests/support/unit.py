@@ -4,14 +4,15 @@ from __future__ import annotations
 
 from contextlib import contextmanager
 import os
+import queue
 import threading
+import time
 
 from pymavlink import mavutil  # noqa: E402
 
 from tests.support.rates import rate_hz  # noqa: F401  (re-exported: the one rate helper)
 from tests.support.recv import collect, recv_match_until, wait_ack  # noqa: F401
 
-from ahrs.clock import MonotonicClock  # noqa: E402
 from ahrs.drivers.minimu9 import open_board  # noqa: E402
 from ahrs.sim.board import SimBoard  # noqa: E402
 from mavlink.protocol.links import open_link, parse_link  # noqa: E402
@@ -23,9 +24,56 @@ os.environ.setdefault("MAVLINK20", "1")
 
 
 
+class StretchClock:
+    """The real-time tests' clock: monotonic time that never jumps more than `max_step_s` between
+    two readings. When the host starves the unit's thread (a loaded machine: other jobs, xdist
+    workers), the unit sees a short pause instead of a sensor outage of seconds, so a real-socket
+    test checks the unit's behaviour, not the machine's load. Outages themselves are tested on the
+    FakeClock (test_faults.py). Thread-safe: the unit's loop and the test both read it."""
+
+    def __init__(self, max_step_s: float = 0.05):
+        self.max_step_s = max_step_s
+        self._offset_s = 0.0
+        self._last_s = time.monotonic()
+        self._lock = threading.Lock()
+        self.stretched_s = 0.0                  # total wall time taken out (for diagnostics)
+
+    def now_s(self) -> float:
+        with self._lock:
+            t = time.monotonic() - self._offset_s
+            if t > self._last_s + self.max_step_s:
+                cut = t - (self._last_s + self.max_step_s)
+                self._offset_s += cut
+                self.stretched_s += cut
+                t -= cut
+            self._last_s = max(self._last_s, t)
+            return self._last_s
+
+
+class InLoop:
+    """Runs functions inside the service loop (after a sample is fused): the simulator's motion
+    and the service have one writer. `call(fn)` returns fn's result."""
+
+    def __init__(self, service):
+        self._q: queue.Queue = queue.Queue()
+        service.sampler.listeners.append(self._run)
+
+    def _run(self, _sample) -> None:
+        while not self._q.empty():
+            fn, out = self._q.get_nowait()
+            out.put(fn())
+
+    def call(self, fn, timeout_s: float = 30.0):
+        out: queue.Queue = queue.Queue()
+        self._q.put((fn, out))
+        return out.get(timeout=timeout_s)
+
+
 class RunningUnit:
-    def __init__(self, service: Service, sim: SimBoard, thread: threading.Thread, stop: threading.Event):
+    def __init__(self, service: Service, sim: SimBoard, thread: threading.Thread, stop: threading.Event,
+                 in_loop: InLoop | None = None):
         self.service, self.sim, self.thread, self.stop = service, sim, thread, stop
+        self._in_loop = in_loop
 
     @property
     def clock(self):
@@ -33,6 +81,12 @@ class RunningUnit:
 
     def link_port(self, i: int = 0) -> int:
         return self.service.links[i].link.port
+
+    def call(self, fn, timeout_s: float = 30.0):
+        """Run `fn` inside the unit's loop; its result."""
+        if self._in_loop is None:
+            raise RuntimeError("running_unit(..., in_loop=True) installs the in-loop runner")
+        return self._in_loop.call(fn, timeout_s)
 
     def stream_hz(self, name: str, link: int = 0) -> float | None:
         """The rate the unit's stream scheduler holds for `name` on link `link` (None: off).
@@ -42,18 +96,20 @@ class RunningUnit:
 
 @contextmanager
 def running_unit(link_specs: list[str], motion=None, errors=None, registry: Registry | None = None,
-                 seed: int = 0, options: UnitOptions | None = None):
-    """A service on a simulated v1 board serving `link_specs`; stopped and closed on exit."""
-    clock = MonotonicClock()
+                 seed: int = 0, options: UnitOptions | None = None, in_loop: bool = False):
+    """A service on a simulated v1 board serving `link_specs`; stopped and closed on exit. Its
+    clock is a StretchClock (real time, minus the host's stalls)."""
+    clock = StretchClock()
     sim = SimBoard(clock, motion=motion, errors=errors, seed=seed)
     board = open_board(sim.bus, clock)
     links = [open_link(parse_link(s), clock) for s in link_specs]
     service = build_unit(board, clock, links, registry or Registry(), options)
+    runner = InLoop(service) if in_loop else None
     stop = threading.Event()
     thread = threading.Thread(target=service.run, args=(stop,), daemon=True)
     thread.start()
     try:
-        yield RunningUnit(service, sim, thread, stop)
+        yield RunningUnit(service, sim, thread, stop, runner)
     finally:
         stop.set()
         thread.join(timeout=5)
