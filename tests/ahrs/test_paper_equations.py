@@ -140,3 +140,47 @@ def test_eq5_eq6_x_wider_than_y():
     assert fit.y_sf == pytest.approx(1.5)
     assert fit.x_offset_gauss == pytest.approx((0.3 - 0.25) * 1.0)
     assert fit.y_offset_gauss == pytest.approx((0.2 - 0.3) * 1.5)
+
+
+# ---- the filter's bookkeeping (mutants that survived the first round) -------------------------------
+def test_table_iii_row_5_below_one():
+    assert paper.azimuth_table_iii_deg(2.0, 0.5) == pytest.approx(360.0 - math.degrees(math.atan(0.25)))
+    assert paper.azimuth_table_iii_deg(2.0, -0.5) == pytest.approx(math.degrees(math.atan(0.25)))
+
+
+def test_the_first_gyro_sample_and_a_backwards_time_integrate_nothing():
+    f = PaperFilter(PaperSettings(drift_threshold=False))
+    f.update(1.0, (1.0, 0.0, 0.0), None, None)
+    assert f.angles_rad[0] == 0.0
+    f.update(0.5, (1.0, 0.0, 0.0), None, None)                # time went backwards
+    assert f.angles_rad[0] == 0.0 and not f.dt_clamped
+
+
+def test_a_gap_of_exactly_max_dt_is_integrated_and_not_flagged():
+    f = PaperFilter(PaperSettings(max_dt_s=0.125, drift_threshold=False))
+    f.update(0.0, (0.0, 0.0, 0.0), None, None)
+    f.update(0.125, (1.0, 0.0, 0.0), None, None)
+    assert f.angles_rad[0] == 0.125 and not f.dt_clamped
+
+
+@pytest.mark.parametrize("axis", [0, 1, 2])
+def test_eq8_a_rate_exactly_at_the_threshold_is_kept(axis):
+    f = PaperFilter(PaperSettings(drift_th_x_rad_s=0.5, drift_th_y_rad_s=0.5, drift_th_z_rad_s=0.5, max_dt_s=1.0))
+    rate = [0.0, 0.0, 0.0]
+    rate[axis] = 0.5
+    f.update(0.0, (0.0, 0.0, 0.0), None, None)
+    f.update(0.125, tuple(rate), None, None)
+    sign = 1.0 if axis == 0 else -1.0                          # sensor -> FRD: (x, -y, -z)
+    assert f.angles_rad[axis] == sign * 0.0625
+    rate[axis] = 0.49
+    f.update(0.25, tuple(rate), None, None)                    # below: zeroed (eq. 8)
+    assert f.angles_rad[axis] == sign * 0.0625
+
+
+def test_the_estimate_carries_time_rate_and_convergence():
+    f = PaperFilter(PaperSettings(drift_threshold=False))
+    f.update(0.5, (0.1, 0.2, 0.3), None, None)
+    e = f.estimate()
+    assert e.t_s == 0.5 and e.rate_rad_s == (0.1, 0.2, 0.3) and e.converged is False
+    f.update(0.75, None, _tilt(0.0, 0.0), None)
+    assert f.estimate().converged is True and f.estimate().t_s == 0.75
