@@ -149,6 +149,8 @@ def simulated(args) -> int:
                     target_peer += 1
                 rig.run(10.0)
                 rig.log.clear()
+                for own in rig.link_logs:              # the rig's per-link copies too
+                    own.clear()
             rig.sim.clear_faults()
             if minute % 10 == 9:
                 gc.collect()
