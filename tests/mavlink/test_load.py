@@ -27,8 +27,12 @@ def _keep_getting(w: Watcher) -> bool:
 def test_attitude_keeps_coming_while_one_station_floods():
     with running_unit(["udpin:127.0.0.1:0"], seed=7) as unit:
         port = unit.link_port()
-        flooder = flood_process(port, 600.0)
         watchers = [Watcher(port, sysid=255 - i) for i in range(3)]
+        for w in watchers:                     # known to the unit before the flood starts: a hello
+            w.listen(60.0, until=lambda w: len(w.attitude_ms) >= 1)   # sent into a full socket
+            w.attitude_ms.clear()              # buffer may be dropped by the kernel (seen at load 10:
+            w.counts.clear()                   # "saw {}"); joining during a flood is issue 17's
+        flooder = flood_process(port, 600.0)
         errors: list[BaseException] = []
 
         def listen(w):
