@@ -8,8 +8,17 @@ newest sample; reading them clears data-ready, and a sample that replaces an unr
 overrun flag. With a FIFO, every due sample is queued (stream mode drops the oldest when full,
 FIFO mode stops), and reading the last output byte pops one (reference/minimu9.md §3.4).
 
-A transaction is atomic in simulated time (the clock does not move inside a read), so a burst
-never straddles an output update: BDU has no visible effect here and is not modelled.
+True output rate: a chip's samples come at its *true* rate, not the register's nominal one:
+`ACTUAL_ODR_FACTOR` (the datasheet's actual rate over the nominal, e.g. the L3GD20H's "100 Hz" is
+94.7 Hz) times `1 + rate_error`, the oscillator error of this chip instance (a fraction, set by
+SimBoard from its seed, or by hand at any time). Both streams of a two-sensor chip share it.
+
+Torn reads (reference/minimu9.md §2.3 "Design note on BDU", §8.6): a transaction takes bus time,
+BYTE_S per byte at 400 kHz (§5.4), starting at the clock's now (which does not move). With BDU
+off (`bdu()` False) an output update that falls inside a burst is written at once, so the bytes
+after it come from the next sample: a high byte of one sample with the low byte of another. With
+BDU on the update waits for the end of the burst, as the chip's output registers wait for the
+MSB and LSB to be read.
 """
 from __future__ import annotations
 
@@ -21,6 +30,14 @@ from typing import Callable
 from ..clock import Clock
 
 Counts = tuple[int, int, int]
+# Turn-on (reference/minimu9.md §7): a chip needs time after power-up before it answers sensibly
+# (an L3G4200D driver waits T_POR = 10 ms [spin-core]), and Linux drops the first 2 samples after
+# leaving power-down on every chip here (`bootime = 2` [lx-accel], [lx-gyro], [lx-magn]). Modelled:
+# the first sample comes TURN_ON_S plus one period after the chip is enabled, and the first
+# UNSETTLED_SAMPLES read zero on every axis (a stand-in for "not valid yet", as a chip reads
+# zeros before it is enabled, §8.3).
+TURN_ON_S = 0.010
+UNSETTLED_SAMPLES = 2
 
 
 def clamp_int16(x: float) -> int:
@@ -43,6 +60,8 @@ class ChipFaults:
     saturate_axis: 0/1/2 pins that axis at the chip's positive clip value, or the overflow marker
       on the LSM303DLx magnetometer (None = off).
     who_am_i_override: the byte WHO_AM_I returns instead of the chip's own (None = off).
+    brown_out(): the supply dips and comes back at once: every register back to its power-on
+      value (sampling stopped), and no transaction ever fails, so the host sees no error.
     """
 
     def __init__(self, chip: "SimChip", seed: int = 0):
@@ -55,6 +74,7 @@ class ChipFaults:
         self.stuck_axis: int | None = None
         self.saturate_axis: int | None = None
         self.who_am_i_override: int | None = None
+        self.brown_outs = 0
 
     @property
     def present(self) -> bool:
@@ -65,6 +85,10 @@ class ChipFaults:
         if value and not self._present and self.power_cycle_on_return:
             self._chip.power_cycle()
         self._present = bool(value)
+
+    def brown_out(self) -> None:
+        self._chip.power_cycle()
+        self.brown_outs += 1
 
     def transaction_error(self) -> int | None:
         """The errno this transaction fails with, or None (draws from the seeded generator)."""
@@ -98,12 +122,16 @@ class SimStream:
         self.head: bytes = bytes(6)
         self.lost = 0                                 # samples dropped by a full FIFO
         self.produced = 0
+        self.last_t_s: float | None = None            # true instant of the newest sample made
+        self.sink: Callable[[bytes], None] | None = None   # gets every sample (a chip's own FIFO)
         self._stuck: tuple[int, int] | None = None    # (axis, frozen count)
         self.reset()
 
     def reset(self) -> None:
         self.t_on_s: float | None = None
         self.odr: float | None = None
+        self.nominal_odr: float | None = None
+        self.since_on = 0
         self.last_k = 0
         self.ready = False
         self.overrun = False
@@ -111,6 +139,9 @@ class SimStream:
 
     def make(self, t_s: float, faults: ChipFaults) -> bytes:
         c = list(self.sample(t_s))
+        if self.since_on < UNSETTLED_SAMPLES:         # still settling after turn-on: not valid
+            c = [0, 0, 0]
+        self.since_on += 1
         if faults.stuck_axis is None:
             self._stuck = None
         else:
@@ -122,16 +153,30 @@ class SimStream:
         if self.on_sample is not None:
             self.on_sample(t_s)
         self.produced += 1
+        self.last_t_s = t_s
         return self.pack(tuple(c))  # type: ignore[arg-type]
 
-    def refresh(self, now_s: float, faults: ChipFaults, regs: bytearray) -> None:
+    @property
+    def true_odr_hz(self) -> float | None:
+        """The rate samples are being made at now (None while powered down)."""
+        return self.odr
+
+    def refresh(self, now_s: float, faults: ChipFaults, regs: bytearray, rate_factor: float = 1.0) -> None:
         odr = self.odr_hz()
+        nominal = odr
         if odr is None:
             self.t_on_s, self.odr = None, None        # powered down: registers keep the last sample
             return
-        if self.t_on_s is None or odr != self.odr:
-            self.t_on_s, self.odr, self.last_k = now_s, odr, 0   # first sample one period later
+        odr *= rate_factor                            # the true rate (SimChip.rate_factor)
+        if self.t_on_s is None or nominal != self.nominal_odr:
+            # leaving power-down (or a new rate): the first sample comes TURN_ON_S plus one
+            # period later, and the first UNSETTLED_SAMPLES are not valid yet
+            self.t_on_s, self.odr, self.nominal_odr, self.last_k = now_s + TURN_ON_S, odr, nominal, 0
+            self.since_on = 0
             return
+        if odr != self.odr:                           # the oscillator moved: same phase, new period
+            self.t_on_s = self.t_on_s + self.last_k / self.odr - self.last_k / odr
+            self.odr = odr
         k = math.floor((now_s - self.t_on_s) * odr + 1e-9)
         new = k - self.last_k
         if new <= 0:
@@ -140,7 +185,13 @@ class SimStream:
         if self.fifo_mode is None:
             if self.ready or new > 1:
                 self.overrun = True
-            regs[self.out_base:self.out_base + 6] = self.make(t0 + k * period, faults)
+            if self.sink is not None:                 # a FIFO elsewhere takes every sample
+                for j in range(self.last_k + 1, k + 1):
+                    data = self.make(t0 + j * period, faults)
+                    self.sink(data)
+            else:
+                data = self.make(t0 + k * period, faults)
+            regs[self.out_base:self.out_base + 6] = data
             self.ready = True
         else:
             depth = self.fifo_depth
@@ -172,10 +223,14 @@ class SimChip:
     AUTO_INCREMENT_FLAG = 0x80     # ST's older chips: sub-address MSB requests auto-increment
     ALWAYS_INCREMENT = False       # the DLx magnetometer increments without the flag
     WHO_AM_I_REG: int | None = 0x0F
+    ACTUAL_ODR_FACTOR = 1.0        # the datasheet's actual output rate over the nominal one
+    BYTE_S = 9 / 400_000           # one byte + ACK at 400 kHz (reference §5.4)
+    HEADER_BYTES = 3               # address+W, sub-address, address+R before the first data byte
     read_only: frozenset[int] = frozenset()
 
     def __init__(self, clock: Clock, reset: dict[int, int], seed: int = 0):
         self.clock = clock
+        self.rate_error = 0.0      # this instance's oscillator error: true rate × (1 + rate_error)
         self._reset = dict(reset)
         self.regs = bytearray(256)
         self.streams: list[SimStream] = []
@@ -207,6 +262,10 @@ class SimChip:
     def on_write(self, reg: int, value: int) -> None:
         """Side effects of a configuration write."""
 
+    def bdu(self) -> bool:
+        """Block data update on: output registers never change inside a burst (no tearing)."""
+        return True
+
     def fifo_stream(self, reg: int) -> SimStream | None:
         """The stream whose FIFO feeds `reg`, when that FIFO is on."""
         for s in self.streams:
@@ -214,17 +273,29 @@ class SimChip:
                 return s
         return None
 
+    def rate_factor(self) -> float:
+        """True output rate over the nominal (register) rate of this chip instance."""
+        return self.ACTUAL_ODR_FACTOR * (1.0 + self.rate_error)
+
     # -- bus side --------------------------------------------------------------------------------
     def refresh(self) -> None:
         now = self.clock.now_s()
+        factor = self.rate_factor()
         for s in self.streams:
-            s.refresh(now, self.faults, self.regs)
+            s.refresh(now, self.faults, self.regs, factor)
 
     def read(self, reg: int, length: int) -> bytes:
         addr, inc = self.sub_address(reg)
+        now = self.clock.now_s()
         self.refresh()
+        tear = length > 1 and not self.bdu()
+        factor = self.rate_factor()
         out = bytearray()
-        for _ in range(length):
+        for i in range(length):
+            if tear and i:                 # the bus has moved on: a sample due now is written now
+                for s in self.streams:
+                    if s.fifo_mode is None and s.out_base <= addr <= s.out_last:
+                        s.refresh(now + (self.HEADER_BYTES + i) * self.BYTE_S, self.faults, self.regs, factor)
             out.append(self.read_register(addr))
             if inc:
                 addr = self.next_address(addr)

@@ -27,7 +27,7 @@ def mavproxy_exe() -> str:
     """mavproxy.py from the running interpreter's environment (the venv the `test` extra went to)."""
     exe = Path(sys.executable).parent / "mavproxy.py"
     if not exe.is_file():
-        absent(f"MAVProxy is not installed beside {sys.executable} (pip install -e '.[test]')")
+        absent(f"MAVProxy is not installed beside {sys.executable} (the README's test command installs it)")
     return str(exe)
 
 

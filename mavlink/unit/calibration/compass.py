@@ -21,7 +21,8 @@ stop all the same). Samples: the driver's raw field (before hard/soft iron), SPE
 """
 from __future__ import annotations
 
-from ahrs.calibration import MagCalSession, MagCalStatus
+from ahrs.calibration import MagCalSession, MagCalStatus, prompt
+from ahrs.calibration.prompt import CalPrompt
 from ahrs.errors import CalibrationFailed
 from ahrs.types import MagSample
 from mavlink.protocol.codec import M
@@ -56,6 +57,7 @@ class MagCalFlow(Flow):
         self.session.start(now_s, self.delay_s, self.retry)
         self.cal.narrator.started(self.kind)
         self.cal.text("Compass calibration started: rotate the vehicle through every orientation")
+        self.cal.ask(CalPrompt(prompt.TUMBLE, kind=self.kind))
         self._progress(now_s)
 
     def on_sample(self, sample, now_s: float) -> None:
@@ -177,7 +179,7 @@ def install(service, calibrator) -> None:
             calibrator.text("Compass calibration: no such compass (this unit has compass 0 only)",
                             M.MAV_SEVERITY_WARNING)
             return M.MAV_RESULT_FAILED
-        if calibrator.busy and current() is None:
+        if current() is None and not calibrator.make_room():
             return M.MAV_RESULT_TEMPORARILY_REJECTED          # another calibration runs (§6.g)
         if current() is not None:
             current().end()                                     # a new START restarts, as ArduPilot

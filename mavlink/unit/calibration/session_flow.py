@@ -15,10 +15,13 @@ parameters a successful result writes.
 """
 from __future__ import annotations
 
-from ahrs.calibration import SessionState
+from ahrs.calibration import FitStatus, SessionState
+from ahrs.calibration.prompt import CalPrompt
 from ahrs.errors import CalibrationFailed
+from ahrs.types import MagSample
 from mavlink.protocol.codec import M
 from mavlink.unit.calibration.runner import Flow
+from mavlink.unit.calibration.still_guard import StillGuard
 
 MAV_RESULT_CANCELLED = getattr(M, "MAV_RESULT_CANCELLED", 6)   # missing from pymavlink 2.4.x dialects
 
@@ -26,12 +29,16 @@ MAV_RESULT_CANCELLED = getattr(M, "MAV_RESULT_CANCELLED", 6)   # missing from py
 class SessionFlow(Flow):
     title = ""                       # "Gyro", "Level", ... for the STATUSTEXTs
     start_text = ""
+    prompt_action = ""               # what the person holding the board is asked (ahrs.calibration.prompt)
+    guard_still = False              # the board must not turn (still_guard.py) for the result to count
+    wait_for_placing = False         # a refused still window (not level yet) is retried until still_timeout_s
 
     def __init__(self, cal, request, session):
         super().__init__(cal)
         self.request, self.session = request, session
         self._next_progress_s = 0.0
         self._t_start_s = 0.0
+        self._guard = StillGuard() if self.guard_still else None
 
     # -- what subclasses define ---------------------------------------------------------------
     def feed(self, sample, now_s: float) -> None:
@@ -51,20 +58,29 @@ class SessionFlow(Flow):
     # -- Flow ---------------------------------------------------------------------------------
     def start(self, now_s: float) -> None:
         self._t_start_s = now_s
+        if self._guard is not None:
+            self._guard.start(now_s)
         self.session.start(now_s)
         self.request.ack(M.MAV_RESULT_IN_PROGRESS, 0)
         self._next_progress_s = now_s + self.cal.settings.ack_progress_period_s
         self.cal.narrator.started(self.kind)
         if self.start_text:
             self.cal.text(self.start_text)
+        if self.prompt_action:
+            self.cal.ask(CalPrompt(self.prompt_action, kind=self.kind))
 
     def on_sample(self, sample, now_s: float) -> None:
+        if self._guard is not None and isinstance(sample, MagSample) and sample.valid:
+            self._guard.add(now_s, sample.field_gauss)
         self.feed(sample, now_s)
         self._check(now_s)
 
     def tick(self, now_s: float) -> None:
         self.session.update(now_s)
         reason = self.extra_timeout(now_s) if not self.session.state.done else None
+        refusal = getattr(self, "_last_refusal", None)
+        if reason is None and refusal and now_s - self._t_start_s > self.cal.settings.still_timeout_s:
+            reason = refusal                     # still not placed after still_timeout_s
         if reason:
             self.session.cancel()
             self._fail(reason)
@@ -84,8 +100,20 @@ class SessionFlow(Flow):
             return
         state = self.session.state
         if state is SessionState.SUCCESS:
+            if self._guard is not None:
+                if not self._guard.ready(now_s):
+                    return                      # the window is in; the guard's span not yet
+                moved = self._guard.moved()
+                if moved:
+                    if not self._retry(moved):
+                        self._fail(moved)
+                    return
             self._succeed()
         elif state.done:
+            refused_fit = getattr(self.session, "failure", None) not in (
+                FitStatus.TIMEOUT, FitStatus.MOVING, FitStatus.CANCELLED, None)
+            if state is SessionState.FAILED and refused_fit and self._retry(self.session.message or state.value):
+                return
             self._fail(self.session.message or state.value)
         elif now_s >= self._next_progress_s:
             self._next_progress_s = now_s + self.cal.settings.ack_progress_period_s
@@ -97,6 +125,8 @@ class SessionFlow(Flow):
         try:
             values = self.result_values()
         except (CalibrationFailed, ValueError) as err:
+            if self._retry(str(err)):
+                return
             self._fail(str(err))
             return
         refused = self.cal.apply(values)
@@ -108,6 +138,22 @@ class SessionFlow(Flow):
         self.cal.narrator.done(self.kind)
         self.request.ack(M.MAV_RESULT_ACCEPTED)
         self.end()
+
+    def _retry(self, reason: str) -> bool:
+        """The user may still be putting the vehicle down (a level calibration started while it
+        lay on its back, or while it was still being turned): collect again, until
+        still_timeout_s after the start, then fail with the last reason. True if collecting again."""
+        now = self.cal.now_s()
+        if not (self.wait_for_placing or self.guard_still) or \
+                now - self._t_start_s >= self.cal.settings.still_timeout_s:
+            return False
+        if reason != getattr(self, "_last_refusal", None):
+            self.cal.text(f"{self.title}: {reason}", M.MAV_SEVERITY_WARNING)
+        self._last_refusal = reason
+        self.session.start(now)
+        if self._guard is not None:
+            self._guard.start(now)
+        return True
 
     def _fail(self, reason: str) -> None:
         self.cal.text(f"{self.title} calibration FAILED: {reason}", M.MAV_SEVERITY_CRITICAL)
