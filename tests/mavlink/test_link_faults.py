@@ -52,7 +52,7 @@ def test_serial_port_lost_and_back(tmp_path):
         gcs = Watcher(unit.link_port(1))
         reads = []                                        # a spy: how often the loop reads the dead port
         real_receive = link.receive
-        link.receive = lambda: (reads.append(link.port), real_receive())[1]
+        link.receive = lambda *a, **k: (reads.append(link.port), real_receive(*a, **k))[1]
         os.close(master)                                  # the device is gone
         # Meanwhile UDP is served as usual (a deadline, not a rate: a loaded machine is slower).
         gcs.listen(30.0, until=lambda w: w.counts.get("HEARTBEAT", 0) >= 3 and len(w.attitude_ms) >= 50)

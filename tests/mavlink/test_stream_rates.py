@@ -36,7 +36,8 @@ def test_default_rates_from_the_parameters():
     att = of_type(msgs, "ATTITUDE")
     assert rate_hz(att) == pytest.approx(25, rel=0.01)
     gaps = [b.time_boot_ms - a.time_boot_ms for a, b in zip(att, att[1:])]
-    assert max(gaps) <= 45                                    # never a skipped slot (40 ms interval)
+    period_ms = 1000 * rig.service.sampler.period_s         # sample-locked: at most one sample late
+    assert max(gaps) <= 40 + period_ms + 1                    # never a skipped slot (40 ms interval)
     per_s = counts_per_s(msgs, 10.0)
     assert per_s["SCALED_IMU"] == pytest.approx(10, rel=0.05)
     assert per_s["VFR_HUD"] == pytest.approx(2, rel=0.1)
