@@ -3,7 +3,6 @@ install/uninstall driven against a stand-in systemctl so no root and no running 
 from __future__ import annotations
 
 import os
-import shutil
 import subprocess
 import sys
 
@@ -11,6 +10,7 @@ import pytest
 
 from mavlink.cli import main
 from mavlink.cli.service import UnitSpec
+from tests.support.needs import program, run_unprivileged
 
 
 def unit_text(capsys, *extra: str) -> str:
@@ -39,11 +39,11 @@ def test_user_and_groups_lines():
     assert "User=" not in root and "SupplementaryGroups" not in root
 
 
-@pytest.mark.skipif(shutil.which("systemd-analyze") is None, reason="systemd-analyze is not installed")
 def test_systemd_analyze_verify_accepts_the_unit(capsys, tmp_path):
+    systemd_analyze = program("systemd-analyze")               # .ci/run installs it; CI fails without
     path = tmp_path / "minimu-ahrs.service"
     path.write_text(unit_text(capsys, "--imu", "/dev/i2c-1", "--user", "root"))
-    done = subprocess.run(["systemd-analyze", "verify", str(path)], capture_output=True, text=True, timeout=60)
+    done = subprocess.run([systemd_analyze, "verify", str(path)], capture_output=True, text=True, timeout=60)
     problems = [line for line in done.stderr.splitlines() if "minimu-ahrs.service" in line]
     assert done.returncode == 0 and not problems, done.stderr
 
@@ -81,13 +81,21 @@ def test_dry_run_changes_nothing(fake_systemctl, tmp_path, capsys):
     assert not unit_dir.exists() and not fake_systemctl.exists()
 
 
-def test_install_without_permission_says_use_sudo(tmp_path, caplog):
-    if os.geteuid() == 0:
-        pytest.skip("root can write anywhere")
-    locked = tmp_path / "locked"
-    locked.mkdir(mode=0o500)
-    assert main(["--no-config", "service", "install", "--unit-dir", str(locked)]) == 1
-    assert "sudo" in caplog.text
+def test_install_without_permission_says_use_sudo():
+    """Without the power to ignore permissions (tests.support.needs.run_unprivileged; root writes anywhere)."""
+    done = run_unprivileged("""
+import os, sys, tempfile
+from mavlink.cli import main
+d = tempfile.mkdtemp()
+locked = os.path.join(d, "locked")
+os.mkdir(locked, 0o500)
+rc = main(["--no-config", "service", "install", "--unit-dir", locked])
+os.rmdir(locked)
+os.rmdir(d)
+print("rc", rc)
+""")
+    assert "rc 1" in done.stdout, done.stdout + done.stderr
+    assert "sudo" in done.stdout + done.stderr
 
 
 def test_help_is_complete():
