@@ -9,11 +9,13 @@
   with the real index (§5.3 Recommend, §8.5), unknown ones with STATUSTEXT + PARAM_ERROR.
 - PARAM_SET: decoded by params/encoding.py, validated by the table (type, integer, range, finite),
   and always answered with a PARAM_VALUE holding the value now in force: broadcast when it
-  changed; on a reject the old one, to the requester only, with one PARAM_ERROR (MAVLink 2, §5.1)
-  and a STATUSTEXT saying why. Unknown names get PARAM_ERROR + STATUSTEXT (there is no value to
-  send). Nothing stored changes on a reject. Refusals are cheap (issue 17): their STATUSTEXTs and
-  log lines are rate limited (mavlink/protocol/ratelimit.py), so a flood of bad sets costs one
-  reply pair each and is not amplified to every link.
+  changed; on a reject the old one, broadcast too (§5.3: "on success and on reject", so every
+  ground station shows the value in force), with one PARAM_ERROR to the requester (MAVLink 2,
+  §5.1) and a STATUSTEXT saying why. Unknown names get PARAM_ERROR + STATUSTEXT (there is no value
+  to send). Nothing stored changes on a reject. Refusals are cheap (issue 17): their STATUSTEXTs
+  and log lines are rate limited (mavlink/protocol/ratelimit.py), and so is the broadcast: past a
+  burst of REFUSED_BROADCAST_BURST per parameter, refilled at one a second, the value goes to the
+  requester only, so a flood of bad sets is not amplified to every link.
 - Every change, for any reason (a set, a calibration result, a reset, a reload), is broadcast as
   PARAM_VALUE (§5.3 "Change notification").
 - MAV_CMD_PREFLIGHT_STORAGE (§5.5): p1 0 reload from the file, 1 save now, 2 and 4 reset all to
@@ -27,12 +29,14 @@ import logging
 from typing import Hashable
 
 from mavlink.protocol.codec import M
+from mavlink.protocol.ratelimit import Limiter
 from params.table import CALIBRATION_RESULTS
 from params import encoding
 from params.errors import ParamError, ParamOutOfRange, UnknownParam
 from params.persistence import Persistence
 
 log = logging.getLogger(__name__)
+REFUSED_BROADCAST_BURST = 3          # refused sets of one parameter broadcast at once (then 1/s)
 
 PARAM_FRACTION = 0.3            # of a budgeted link's bytes/s for a list download (§5.3, [AP-par])
 PARAM_VALUE_BYTES = 37          # MAVLink 2 maximum, unsigned (§2.8)
@@ -62,6 +66,7 @@ class ParamProtocol:
         self.downloads: dict[tuple[int, Hashable], Download] = {}
         self.lists_served = 0
         self._setting = False                # inside on_set's registry.set
+        self._refused_broadcasts = Limiter(service.clock.now_s, burst=REFUSED_BROADCAST_BURST)
         service.handlers["PARAM_REQUEST_LIST"] = self.on_request_list
         service.handlers["PARAM_REQUEST_READ"] = self.on_request_read
         service.handlers["PARAM_SET"] = self.on_set
@@ -189,7 +194,10 @@ class ParamProtocol:
             self._refuse(str(err))                # short: one STATUSTEXT chunk (<= 50 bytes)
             code = M.MAV_PARAM_ERROR_VALUE_OUT_OF_RANGE if isinstance(err, ParamOutOfRange) else PARAM_ERROR_TYPE_MISMATCH
             self._error(inbound, name, index, code)
-            self.service.reply(inbound, self.value_message(index))     # nothing changed: no broadcast
+            if self._refused_broadcasts.allow(name) is None:
+                self.service.reply(inbound, self.value_message(index))  # a flood: the requester only
+            else:
+                self.service.broadcast(self.value_message(index))
             return
         if held != before and self.persistence is not None and self.persistence.last_error:
             # It could not be saved: a PARAM_SET is a lasting change, so it is undone, and the

@@ -551,3 +551,35 @@ def test_hostile_input_writes_a_bounded_log(caplog):
     lines = [r for r in caplog.records if r.levelno >= logging.WARNING]
     assert len(lines) <= 60, len(lines)
     assert svc.limiter.held_back > 7000
+
+
+def _param_values_by_peer(link, name: str) -> dict[object, int]:
+    """PARAM_VALUEs for `name` the link sent, counted by peer (None: a broadcast)."""
+    counts: dict[object, int] = {}
+    for _, data, peer in link.sent:
+        parser = M.MAVLink(None)
+        for m in parser.parse_buffer(data) or []:
+            if m.get_type() == "PARAM_VALUE" and m.param_id == name:
+                counts[peer] = counts.get(peer, 0) + 1
+    return counts
+
+
+def test_a_flood_of_refused_sets_is_broadcast_only_a_few_times():
+    """Every ground station hears the value in force after a refused set (mavlink.md §5.3), but a
+    flood of refused sets is answered to its sender alone past a small burst per parameter."""
+    from mavlink.protocol.param_protocol import REFUSED_BROADCAST_BURST
+    rig = Rig(seed=9)
+    rig.link.clock = rig.clock
+    mav = M.MAVLink(None, srcSystem=66, srcComponent=1)
+    bad = M.MAVLink_param_set_message(1, 1, b"AHRS_CF_P1", 5.0, M.MAV_PARAM_TYPE_REAL32).pack(mav)
+    for _ in range(50):
+        rig.feed(bad, peer="hostile")
+        rig.tick()
+    counts = _param_values_by_peer(rig.link, "AHRS_CF_P1")
+    assert counts.get(None, 0) == REFUSED_BROADCAST_BURST
+    assert counts.get("hostile", 0) == 50 - REFUSED_BROADCAST_BURST     # each still answered once
+    rig.link.sent.clear()
+    rig.run(2.0)                                     # the burst refills at one a second
+    rig.feed(bad, peer="hostile")
+    assert _param_values_by_peer(rig.link, "AHRS_CF_P1") == {None: 1}
+    rig.close()

@@ -38,8 +38,6 @@ def test_setup_signing_not_addressed_to_us_sets_no_key(tmp_path, target):
         peer.close()
 
 
-@pytest.mark.xfail(strict=True, reason="main (7b099e8, issue 17) answers a refused PARAM_SET to its sender only; "
-                   "reference mavlink.md §5.3 and issue 14 (a listed mutant) say broadcast: the lead decides")
 def test_a_refused_set_is_answered_to_every_ground_station():
     with running_unit(["udpin:127.0.0.1:0"]) as unit:
         asker, other = RawPeer(unit.link_port()), RawPeer(unit.link_port())
