@@ -1,5 +1,5 @@
 """MAVLink 2 signing (issue 9 "Security"): key file, policy, verification, replay across restarts,
-SETUP_SIGNING on secure links only. Frames are signed and checked with tests/mavlink/signer.py,
+SETUP_SIGNING on secure links only. Frames are signed and checked with tests/support/signer.py,
 written from the devguide, so pymavlink is not trusted on both ends."""
 from __future__ import annotations
 
