@@ -9,27 +9,13 @@ command; this is for iterating on settings. Runs the recordings on all cores.
 from __future__ import annotations
 
 import argparse
-import importlib.util
-import os
 import sys
 from multiprocessing import Pool
 from pathlib import Path
 
 import numpy as np
 
-# ../shared beside the checkout (or further up, for a worktree); MINIMU_SHARED overrides
-SHARED = Path(os.environ.get("MINIMU_SHARED") or next(
-    (d / "shared" for d in Path(__file__).resolve().parents if (d / "shared" / "tools").is_dir()),
-    Path(__file__).resolve().parents[2] / "shared"))
-
-
-def _tool():
-    spec = importlib.util.spec_from_file_location("broad_score", SHARED / "tools" / "broad_score.py")
-    if spec is None or spec.loader is None:
-        raise SystemExit(f"broad_score.py not found under {SHARED}")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+from broad_data import SHARED, broad_score as _tool  # noqa: E402  (bench/ is on sys.path)
 
 
 def _run(job):

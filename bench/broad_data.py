@@ -1,0 +1,21 @@
+"""Where the BROAD recordings and their scoring tool are: `../shared` beside the checkout (or
+further up, for a worktree); MINIMU_SHARED overrides. Benchmarks only: users have no ../shared."""
+from __future__ import annotations
+
+import importlib.util
+import os
+from pathlib import Path
+
+SHARED = Path(os.environ.get("MINIMU_SHARED") or next(
+    (d / "shared" for d in Path(__file__).resolve().parents if (d / "shared" / "tools").is_dir()),
+    Path(__file__).resolve().parents[2] / "shared"))
+
+
+def broad_score():
+    """shared/tools/broad_score.py as a module (its loaders and metric)."""
+    spec = importlib.util.spec_from_file_location("broad_score", SHARED / "tools" / "broad_score.py")
+    if spec is None or spec.loader is None:
+        raise SystemExit(f"broad_score.py not found under {SHARED}")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
