@@ -6,25 +6,12 @@ import math
 
 import pytest
 
-from ahrs import frames, quat
-from ahrs.sim.errors import ErrorModel
+from ahrs import quat
 from ahrs.sim.motion import Still
 from mavlink.cli import main
 
-from tests.support.unit import collect, gcs_listening, gcs_port, gcs_to, running_unit
-
-# Board tilted 10° roll, -5° pitch, heading 40° (FRD body), expressed as the sensor's orientation.
-Q_BODY = quat.from_euler_zyx(math.radians(10), math.radians(-5), math.radians(40))
-Q_SENSOR = quat.mul(Q_BODY, quat.conj(frames.mounting(0)))
-
-
-@pytest.fixture
-def unit_and_gcs():
-    gcs = gcs_listening()
-    with running_unit([f"udpout:127.0.0.1:{gcs_port(gcs)}"], motion=Still(Q_SENSOR),
-                      errors=ErrorModel.noise_only()) as unit:
-        yield unit, gcs
-    gcs.close()
+from tests.mavlink.conftest import Q_BODY, Q_SENSOR
+from tests.support.unit import collect, gcs_to, running_unit
 
 
 def test_heartbeat_arrives_from_our_identity(unit_and_gcs):

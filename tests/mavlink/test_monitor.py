@@ -1,11 +1,8 @@
 """`minimu-ahrs monitor`: a real unit over real UDP, watched through pymavlink as a user would."""
 from __future__ import annotations
 
-import math
-
 import pytest
 
-from ahrs import frames, quat
 from ahrs.sim.errors import ErrorModel
 from ahrs.sim.motion import Still
 from mavlink.cli import main
@@ -14,8 +11,7 @@ from mavlink.tools.monitor_view import MonitorState, render
 
 from tests.support.unit import running_unit
 
-Q_BODY = quat.from_euler_zyx(math.radians(10), math.radians(-5), math.radians(40))
-Q_SENSOR = quat.mul(Q_BODY, quat.conj(frames.mounting(0)))
+from tests.mavlink.conftest import Q_SENSOR
 
 
 @pytest.fixture(scope="module")

@@ -9,8 +9,7 @@ import math
 
 import pytest
 
-from ahrs import frames, quat
-from ahrs.sim.errors import ErrorModel
+from ahrs import quat
 from ahrs.sim.motion import Still
 from mavlink.protocol.codec import M
 from params.registry import Registry
@@ -18,17 +17,6 @@ from params.registry import Registry
 from tests.support.recv import recv_match_until, until
 from tests.support.unit import NAN, collect, gcs_listening, gcs_port, running_unit, send_command, wait_ack
 
-Q_BODY = quat.from_euler_zyx(math.radians(10), math.radians(-5), math.radians(40))
-Q_SENSOR = quat.mul(Q_BODY, quat.conj(frames.mounting(0)))
-
-
-@pytest.fixture
-def unit_and_gcs():
-    gcs = gcs_listening()
-    with running_unit([f"udpout:127.0.0.1:{gcs_port(gcs)}"], motion=Still(Q_SENSOR),
-                      errors=ErrorModel.noise_only()) as unit:
-        yield unit, gcs
-    gcs.close()
 
 
 def _heartbeat_of(registry_values: dict):
