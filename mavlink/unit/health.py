@@ -9,6 +9,13 @@ touching this module:
 
     service.health.add_check("gyro", lambda: None if calibrated else "not calibrated")
 
+The magnetometer's *enabled* bit says whether the AHRS is using it: when the filter has ignored
+it for MAG_IGNORED_S without a break (a magnet nearby, or a compass still to be calibrated: its
+field then changes with the orientation) the bit is cleared — the heading comes from the gyro
+alone — and set again when the filter takes the field back. The sensor itself is not unwell, so
+its health bit stays (as ArduPilot's compass health is the sensor's, not the fusion's);
+`enabled_changes` tells the service when to say so.
+
 The AHRS bit is healthy when the filter has converged and gyro and accelerometer are healthy.
 Once converged, the filter restarting its accelerometer low-pass after a new calibration (a few
 seconds in which it still sends a valid attitude, from the start-up mean) does not drop the bit.
@@ -23,6 +30,7 @@ from mavlink.unit.sampler import SENSORS, Sampler
 BITS = (*SENSORS, "ahrs")
 STALE_PERIODS = 10               # no new data for this many nominal sample periods ...
 STALE_MIN_S = 0.5                # ... and at least this long: the sensor is stale
+MAG_IGNORED_S = 5.0              # the filter ignored the magnetometer this long without a break: not in use
 FILTER_HOLD_S = 5.0              # the AHRS stays unhealthy this long after the filter dropped a sample
 
 
@@ -38,6 +46,8 @@ class Health:
         self.healthy: frozenset[str] = frozenset()
         self.reasons: dict[str, str] = {}
         self._filter_counts = (0, 0)       # the filter's (rejected, dt_clamped) at the last update
+        self._mag_ignored_since_s: float | None = None
+        self.enabled_changes: list[tuple[str, bool]] = []   # (bit, now enabled) at the last update
         self._filter_why: tuple[float, str] | None = None   # (until, reason): held FILTER_HOLD_S
         self._converged_once = False
 
@@ -78,8 +88,16 @@ class Health:
                                                       f"or absurd)")
         elif self._filter_why is not None and now_s >= self._filter_why[0]:
             self._filter_why = None
-        if est.mag_ignored and "mag" not in reasons:
-            reasons["mag"] = "magnetic disturbance, heading from the gyro alone"
+        # A passing disturbance is the filter's job (it holds the heading on the gyro); one that
+        # lasts is the user's to know: the magnetometer is then not in use (its enabled bit).
+        if not est.mag_ignored:
+            self._mag_ignored_since_s = None
+        elif self._mag_ignored_since_s is None:
+            self._mag_ignored_since_s = now_s
+        unused = self._mag_ignored_since_s is not None and now_s - self._mag_ignored_since_s >= MAG_IGNORED_S
+        enabled = frozenset(BITS) - ({"mag"} if unused else set())
+        self.enabled_changes = [(b, b in enabled) for b in BITS if (b in enabled) != (b in self.enabled)]
+        self.enabled = enabled
         self._converged_once = self._converged_once or est.converged
         if not est.converged and not self._converged_once:
             reasons["ahrs"] = "not converged"

@@ -367,6 +367,11 @@ class Service:
             else:
                 self.send_statustext(f"{name} unhealthy: {why}",
                                      M.MAV_SEVERITY_WARNING if bit == "ahrs" else M.MAV_SEVERITY_CRITICAL)
+        for bit, on in self.health.enabled_changes:
+            if bit == "mag":                  # the only bit the AHRS stops using (mavlink/unit/health.py)
+                self.send_statustext("Heading from the compass again" if on else
+                                     "Heading from the gyro alone: magnetic disturbance or compass not "
+                                     "calibrated", M.MAV_SEVERITY_NOTICE)
 
     # -- sending -------------------------------------------------------------------------------
     def _count(self, name: str) -> None:

@@ -8,6 +8,7 @@ from ahrs.drivers.minimu9 import open_board
 from ahrs.sim.board import SimBoard
 from ahrs.sim.motion import Still
 from mavlink.unit.compose import build_unit
+from mavlink.unit.health import MAG_IGNORED_S
 from params.registry import Registry
 
 
@@ -38,17 +39,24 @@ def test_dropped_samples_make_the_ahrs_unhealthy_for_a_while_and_say_why():
         service.close()
 
 
-def test_an_ignored_magnetometer_is_an_unhealthy_mag():
+def test_a_lasting_magnetic_disturbance_takes_the_magnetometer_out_of_use():
     clock = FakeClock(10.0)
     sim = SimBoard(clock, Still(), version="v1")
     service = build_unit(open_board(sim.bus, clock), clock, [], Registry())
     try:
         _run(service, clock, 8.0)
         assert "mag" in service.health.healthy
+        field = sim.world.field_ned_gauss
         sim.world.field_ned_gauss = (0.6, 0.3, 0.1)    # a magnet arrives: norm and dip change
         _run(service, clock, 2.0)
         assert service.sampler.filter.estimate().mag_ignored
-        assert "mag" not in service.health.healthy
-        assert "magnetic disturbance" in service.health.reasons["mag"]
+        assert "mag" in service.health.enabled          # a passing disturbance is the filter's job
+        _run(service, clock, MAG_IGNORED_S)
+        assert service.sampler.filter.estimate().mag_ignored
+        assert "mag" not in service.health.enabled      # a lasting one: the AHRS is not using it
+        assert "mag" in service.health.healthy          # ... though the sensor itself is well
+        sim.world.field_ned_gauss = field               # the magnet goes
+        _run(service, clock, 5.0)
+        assert "mag" in service.health.enabled
     finally:
         service.close()
