@@ -44,6 +44,7 @@ MODULES: dict[str, tuple[str, list[str]]] = {
     "accel": ("ahrs/calibration/accel.py", ["tests/ahrs/test_calibration_accel.py", "tests/ahrs/test_calibration_fits.py"]),
     "mag_ellipsoid": ("ahrs/calibration/mag_ellipsoid.py", ["tests/ahrs/test_calibration_mag.py"]),
     "rest": ("ahrs/calibration/rest.py", ["tests/ahrs/test_calibration_gyro_level.py", "tests/ahrs/test_fusion_support.py",
+                                          "tests/ahrs/test_rest_contract.py",
                                           "tests/ahrs/test_calibration_fits.py"]),
     "lsm303": ("ahrs/drivers/lsm303.py", ["tests/ahrs/test_drivers.py"]),
 }
