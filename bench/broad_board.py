@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from broad_data import SHARED, broad_score as _tool  # noqa: E402  (bench/ is on sys.path)
+from broad_data import broad_score as _tool, recordings  # noqa: E402  (bench/ is on sys.path)
 
 
 def _vqf_quat(res):
@@ -70,11 +70,7 @@ def main() -> int:
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
     from mavlink.cli.replay import _parse_settings
     settings = _parse_settings(args.set)
-    files = sorted((SHARED / "data" / "broad").glob("*.npz"))
-    if args.trials:
-        files = [f for f in files if any(f.stem.startswith(x) for x in args.trials.split(","))]
-    if not files:
-        raise SystemExit("no BROAD recordings found")
+    files = recordings(args.trials)
     jobs = [(f, v, pr, int(s), args.filter, settings, not args.no_vqf, args.lead)
             for v in args.versions.split(",") for pr in args.profiles.split(",")
             for s in args.seeds.split(",") for f in files]

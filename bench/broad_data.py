@@ -19,3 +19,13 @@ def broad_score():
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     return mod
+
+
+def recordings(trials: str = ""):
+    """The DEV recordings (`.npz`), those whose names start with one of the comma-separated `trials`."""
+    files = sorted((SHARED / "data" / "broad").glob("*.npz"))
+    if trials:
+        files = [f for f in files if any(f.stem.startswith(x) for x in trials.split(","))]
+    if not files:
+        raise SystemExit(f"no BROAD recordings found under {SHARED}")
+    return files

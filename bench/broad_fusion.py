@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from broad_data import SHARED, broad_score as _tool  # noqa: E402  (bench/ is on sys.path)
+from broad_data import broad_score as _tool, recordings  # noqa: E402  (bench/ is on sys.path)
 
 
 def _run(job):
@@ -43,11 +43,7 @@ def main() -> int:
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
     from mavlink.cli.replay import _parse_settings
     settings = _parse_settings(args.set)
-    files = sorted((SHARED / "data" / "broad").glob("*.npz"))
-    if args.trials:
-        files = [f for f in files if any(f.stem.startswith(x) for x in args.trials.split(","))]
-    if not files:
-        raise SystemExit("no BROAD recordings found")
+    files = recordings(args.trials)
     with Pool() as pool:
         results = pool.map(_run, [(f, args.filter, settings) for f in files])
     print(f"{'recording':44s} total heading    incl")
