@@ -189,7 +189,21 @@ def _bound_socket(spec: LinkSpec, kind: int) -> socket.socket:
     return sock
 
 
-class UdpInLink(Link):
+class _ServerLink(Link):
+    """A link that listens on a socket it bound itself (`_bound_socket`): udpin and tcpin."""
+
+    sock: socket.socket
+
+    @property
+    def port(self) -> int:
+        """The port bound (the spec's, or the one the kernel chose for port 0)."""
+        return self.sock.getsockname()[1]
+
+    def fileno(self) -> int:
+        return self.sock.fileno()
+
+
+class UdpInLink(_ServerLink):
     """Answers whoever sends a good frame: `peers` are only senders the service vouched for with
     `earn` (a valid MAVLink frame; with signing on, on a link not secure, a validly signed one),
     at most `max_peers`, each dropped `peer_timeout_s` after its last good frame. When the table
@@ -206,13 +220,6 @@ class UdpInLink(Link):
         self.replaced_peers = 0           # quiet peers whose place a new sender took
         self.dropped = 0                  # datagrams dropped: their sender's backlog was full
         self.sock = _bound_socket(spec, socket.SOCK_DGRAM)
-
-    @property
-    def port(self) -> int:
-        return self.sock.getsockname()[1]
-
-    def fileno(self) -> int:
-        return self.sock.fileno()
 
     def receive(self, limit: int = MAX_DATAGRAMS_PER_RECEIVE, room: Room | None = None) -> list[tuple[Hashable, bytes]]:
         out = []
@@ -272,7 +279,7 @@ class UdpInLink(Link):
         self.sock.close()
 
 
-class TcpInLink(Link):
+class TcpInLink(_ServerLink):
     """A TCP server. Each connection is a peer named by a number never used again (not its file
     descriptor, which the kernel reuses: a new client must not inherit an old one's state). At
     most `max_clients` at once; when descriptors run out, accepting pauses for ACCEPT_PAUSE_S."""
@@ -287,13 +294,6 @@ class TcpInLink(Link):
         self.refused_clients = 0
         self._accept_paused_until = 0.0
         self.sock = _bound_socket(spec, socket.SOCK_STREAM)
-
-    @property
-    def port(self) -> int:
-        return self.sock.getsockname()[1]
-
-    def fileno(self) -> int:
-        return self.sock.fileno()
 
     def filenos(self) -> list[int]:
         listening = [] if time.monotonic() < self._accept_paused_until else [self.sock.fileno()]
