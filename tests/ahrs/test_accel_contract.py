@@ -70,15 +70,21 @@ def test_a_pose_window_of_the_wrong_shape_is_named_in_the_error():
 
 
 def test_a_moving_pose_keeps_its_statistics_and_says_by_how_much_it_moved():
-    # std 200 counts = 12.5 mg at 16000 counts/g, above the 10 mg limit.
-    win = still_window(up=(0.0, -1.0, 0.0), n=40, spread=200.0)
+    # std 199.04 counts = 12.44 mg at 16000 counts/g, above the 10 mg limit (to 0.1 mg: 12.4).
+    win = still_window(up=(0.0, -1.0, 0.0), n=40, spread=199.04)
     pose = accel_pose_from_counts(win)
     assert pose.status is FitStatus.MOVING
     np.testing.assert_allclose(pose.mean_counts, (0.0, -NOMINAL_COUNTS_PER_G, 0.0))
-    np.testing.assert_allclose(pose.std_counts, (200.0, 200.0, 200.0))
+    np.testing.assert_allclose(pose.std_counts, (199.04, 199.04, 199.04))
     assert pose.n_samples == 40 and pose.face is Face.NEG_Y and pose.target_g == (0.0, -1.0, 0.0)
-    assert pose.message == f"moved during the pose: std 12.5 mg > {MAX_POSE_STD_G * 1e3:.1f} mg"
+    assert pose.message == f"moved during the pose: std 12.4 mg > {MAX_POSE_STD_G * 1e3:.1f} mg"
     assert pose.message.endswith("> 10.0 mg")
+
+
+def test_the_moving_message_gives_the_limit_asked_for_to_a_tenth_of_a_mg():
+    pose = accel_pose_from_counts(still_window(n=40, spread=231.04), max_std_g=0.01244)   # 14.44 mg
+    assert pose.status is FitStatus.MOVING
+    assert pose.message == "moved during the pose: std 14.4 mg > 12.4 mg"
 
 
 def test_a_pose_off_every_face_has_no_target_and_says_what_to_do():
@@ -106,7 +112,7 @@ def test_eq3_fit_reports_the_worst_pose_residual():
     assert fit.max_pose_residual_g > fit.residual_g
 
 
-@pytest.mark.parametrize("k", [1e-6, 1e3])
+@pytest.mark.parametrize("k", [1e-9, 1e3])
 def test_eq3_fit_does_not_depend_on_the_unit_of_the_counts(k):
     """Eq. 1–3 are linear: counts k times smaller give ACC k times larger, the same ACC0, the same
     residual and the same verdict (the degeneracy test is on the column-scaled w)."""
@@ -136,6 +142,16 @@ def test_a_high_residual_says_how_high_against_which_limit_and_keeps_the_numbers
     assert fit.message == (f"residual {base.residual_g * 1e3:.1f} mg > 25.0 mg: "
                            "poses not on their faces, or moving")
     assert fit.matrix_g_per_count == base.matrix_g_per_count and fit.n_poses == 6
+
+
+def test_the_residual_message_is_in_mg_to_a_tenth():
+    """Exact faces but pose 1 read 2000 counts (125 mg) off on X: RMS residual 29.42 mg."""
+    poses = exact_poses(np.eye(3))
+    m = poses[0].mean_counts
+    poses[0] = AccelPose((m[0] + 2000.0, m[1], m[2]), poses[0].target_g)
+    fit = fit_accel_six_pose(poses, max_residual_g=0.02444)
+    assert fit.status is FitStatus.RESIDUAL_HIGH and fit.residual_g == pytest.approx(0.029424, abs=1e-6)
+    assert fit.message == "residual 29.4 mg > 24.4 mg: poses not on their faces, or moving"
 
 
 # ---- refusals: each with its status, the pose it is about and the pose count -----------------
