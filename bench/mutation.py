@@ -31,7 +31,7 @@ MODULES: dict[str, tuple[str, list[str]]] = {
     "frames": ("ahrs/frames.py", ["tests/ahrs/test_frames_trim.py", "tests/ahrs/test_mounting_table.py",
                                   "tests/mavlink/test_telemetry.py"]),
     "paper": ("ahrs/fusion/paper.py", ["tests/ahrs/test_fusion.py", "tests/ahrs/test_paper_equations.py",
-                                       "tests/ahrs/test_paper_experiments.py"]),
+                                       "tests/ahrs/test_paper_experiments.py", "tests/ahrs/test_paper_contract.py"]),
     "streams": ("mavlink/protocol/streams.py", ["tests/mavlink/test_stream_scheduler.py", "tests/mavlink/test_telemetry.py",
                                                 "tests/mavlink/test_stream_rates.py"]),
     "param_protocol": ("mavlink/protocol/param_protocol.py", ["tests/mavlink/test_param_pacing.py",

@@ -122,7 +122,7 @@ class PaperFilter:
         self.reset()
 
     def set_ranges(self, gyro_rad_s: float | None = None, accel_m_s2: float | None = None) -> None:
-        """The board's configured full scales: a saturated accelerometer sample gives no tilt."""
+        """The board's configured full scales: samples at full scale are counted as saturated (guard.py)."""
         self._guard.set_ranges(gyro_rad_s, accel_m_s2)
 
     def reset(self) -> None:
