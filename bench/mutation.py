@@ -23,6 +23,10 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 
+# The drivers' decoding (issue 14 part 4): the real drivers on the register-level simulator.
+DRIVER_TESTS = ["tests/ahrs/test_sim_silicon.py", "tests/ahrs/test_sim_faults.py",
+                "tests/ahrs/test_driver_decoding_contract.py"]
+
 # key: (module, tests that cover it). Fast, fake-clock and in-process tests only: a mutant is run
 # against these, so socket/MAVProxy tests would make a run take hours.
 MODULES: dict[str, tuple[str, list[str]]] = {
@@ -47,7 +51,11 @@ MODULES: dict[str, tuple[str, list[str]]] = {
     "rest": ("ahrs/calibration/rest.py", ["tests/ahrs/test_calibration_gyro_level.py", "tests/ahrs/test_fusion_support.py",
                                           "tests/ahrs/test_rest_contract.py",
                                           "tests/ahrs/test_calibration_fits.py"]),
-    "lsm303": ("ahrs/drivers/lsm303.py", ["tests/ahrs/test_drivers.py"]),
+    "lsm303": ("ahrs/drivers/lsm303.py", ["tests/ahrs/test_drivers.py"] + DRIVER_TESTS),
+    "lsm6": ("ahrs/drivers/lsm6.py", ["tests/ahrs/test_drivers.py"] + DRIVER_TESTS),
+    "lis3mdl": ("ahrs/drivers/lis3mdl.py", ["tests/ahrs/test_drivers.py"] + DRIVER_TESTS),
+    "l3g": ("ahrs/drivers/l3g.py", ["tests/ahrs/test_drivers.py"] + DRIVER_TESTS),
+    "lsm303d": ("ahrs/drivers/lsm303d.py", ["tests/ahrs/test_drivers.py"] + DRIVER_TESTS),
 }
 
 
