@@ -12,7 +12,7 @@ import math
 import numpy as np
 import pytest
 
-from ahrs.calibration.mag_planar import (FIELD_BOUNDS_GAUSS, HEADING_BINS, MIN_BINS_FILLED, MIN_SAMPLES,
+from ahrs.calibration.mag_planar import (FIELD_BOUNDS_GAUSS, HEADING_BINS, MAX_Z_SPREAD, MIN_BINS_FILLED, MIN_SAMPLES,
                                          FitStatus, PlanarMagFit, fit_mag_planar, heading_coverage)
 from ahrs.errors import CalibrationFailed
 
@@ -152,3 +152,49 @@ def test_a_failed_fit_refuses_to_become_a_model_and_says_why():
 def test_an_empty_result_is_identity():
     r = PlanarMagFit(FitStatus.OK)
     assert r.apply((0.1, 0.2, 0.3)) == (0.1, 0.2, 0.3)
+
+
+# ---- the limits themselves pass: built from Pythagorean triples, whose radius is exact in binary ----
+TRIPLES = [(3, 4, 5), (5, 12, 13), (8, 15, 17), (7, 24, 25), (20, 21, 29), (9, 40, 41), (12, 35, 37), (11, 60, 61),
+           (28, 45, 53), (33, 56, 65), (16, 63, 65), (48, 55, 73), (13, 84, 85), (36, 77, 85), (39, 80, 89),
+           (65, 72, 97), (20, 99, 101), (60, 91, 109), (15, 112, 113), (44, 117, 125), (88, 105, 137),
+           (17, 144, 145), (24, 143, 145), (51, 140, 149), (85, 132, 157)]
+
+
+def exact_circle(r, copies=1):
+    """Points of radius exactly r (as float64 computes it) at many headings, symmetric in X and Y."""
+    q = [(r, 0.0), (0.0, r)]
+    for a, b, c in TRIPLES:
+        q += [(a / c * r, b / c * r), (b / c * r, a / c * r)]
+    q = [(x, y) for x, y in q if np.hypot(x, y) == r]
+    pts = sorted({(sx * x, sy * y) for x, y in q for sx in (1, -1) for sy in (1, -1)})
+    return np.array(pts * copies)
+
+
+def test_a_horizontal_field_exactly_at_either_bound_is_plausible():
+    for bound, copies in ((FIELD_BOUNDS_GAUSS[0], 5), (FIELD_BOUNDS_GAUSS[1], 1)):
+        xy = exact_circle(bound, copies)
+        assert float(np.hypot(xy[:, 0], xy[:, 1]).mean()) == bound          # precondition: exact
+        fit = fit_mag_planar(np.column_stack([xy, np.full(len(xy), -0.4)]))
+        assert (fit.x_sf, fit.y_sf, fit.x_offset_gauss, fit.y_offset_gauss) == (1.0, 1.0, 0.0, 0.0)
+        assert fit.status is FitStatus.OK, fit.message
+
+
+def test_a_z_spread_exactly_at_the_level_limit_is_level():
+    xy = exact_circle(FIELD_BOUNDS_GAUSS[1], 6)
+    assert float(np.hypot(xy[:, 0], xy[:, 1]).mean()) == FIELD_BOUNDS_GAUSS[1]      # precondition: exact
+    z = np.where(np.arange(len(xy)) % 2 == 0, 1.0, -1.0) * MAX_Z_SPREAD * FIELD_BOUNDS_GAUSS[1]
+    assert float(z.std()) == MAX_Z_SPREAD * FIELD_BOUNDS_GAUSS[1]           # precondition: exact
+    assert fit_mag_planar(np.column_stack([xy, z])).status is FitStatus.OK
+
+
+def test_the_heading_bin_at_180_degrees_is_the_one_at_minus_180():
+    """atan2 gives +π for (−1, +0): it belongs to the first bin, with −π + ε, not to a 37th."""
+    assert heading_coverage(np.array([[-1.0, 0.0], [-1.0, -1e-9]])) == 1 / HEADING_BINS
+
+
+def test_a_refusal_for_tilt_keeps_the_numbers_for_the_report():
+    fit = fit_mag_planar(turn(cx=0.1, rx=0.2, ry=0.3, z_wobble=0.1))
+    assert fit.status is FitStatus.NOT_LEVEL
+    assert fit.x_sf == pytest.approx(1.5) and fit.coverage == 1.0 and fit.n_samples == 72
+    assert fit.fitness_mgauss == pytest.approx(0.0, abs=1e-9)
