@@ -178,3 +178,275 @@ def test_lsm303_dlh_magnetometer_registers_and_its_own_sensitivities():
     assert c.registers() == [(0x00, 0x18), (0x01, 0x40), (0x02, 0x00)]
     assert c.gauss_per_lsb == (1 / 795, 1 / 795, 1 / 710)
     assert lsm303.MagConfig(odr_hz=220, range_gauss=8.1).registers() == [(0x00, 0x1C), (0x01, 0xE0), (0x02, 0x00)]
+
+
+# ================================ decoding on the simulator ================================
+BIAS = (0.35, -0.61, 1.17)            # rad/s: a distinct rate per axis, one of them negative
+
+
+def poll(clock, read, seconds, dt_s=0.002):
+    """Poll like the service (every dt_s); return every sample read, in order."""
+    out = []
+    for _ in range(int(round(seconds / dt_s))):
+        clock.advance(dt_s)
+        got = read()
+        out += got if isinstance(got, list) else ([got] if got is not None else [])
+    return out
+
+
+def lsm6_gyro(version="v5", fifo=True, t0=10.0, **sim_kw):
+    chip = "LSM6DS33" if version == "v5" else "LSM6DSO"
+    clock, board = sim(version, t0, ErrorModel(gyro=GyroErrors(bias_rad_s=BIAS)), **sim_kw)
+    drv = lsm6.Lsm6Gyro(board.bus, 0x6B, clock, lsm6.Lsm6GyroConfig(104, 2000, chip=chip, fifo=fifo))
+    drv.configure()
+    board.gyro.refresh()          # the simulated chip starts its turn-on at the next bus touch
+    return clock, board, drv
+
+
+def backlog(board):
+    board.gyro.refresh()
+    return len(board.gyro.fifo)
+
+
+def assert_rates(samples, lsb=70e-3 * DEG):
+    assert samples
+    for s in samples:
+        assert s.raw[1] < 0
+        for i in range(3):
+            assert abs(s.rate_rad_s[i] - BIAS[i]) <= lsb / 2 + 1e-12 and s.rate_rad_s[i] == s.raw[i] * lsb
+
+
+# ---- LSM6: one sample through STATUS..OUTZ_H_G (10 bytes from 0x1E) ----------------------------------
+def test_lsm6_single_read_decodes_rate_and_temperature():
+    """DocID 027925 §9: STATUS_REG 0x1E, (0x1F), OUT_TEMP_L/H 0x20–0x21 (16 LSB/°C, 0 at 25 °C), OUTX_L_G…"""
+    clock, board, drv = lsm6_gyro(fifo=False)
+    board.world.temperature_c = 12.0
+    samples = poll(clock, drv.read, 0.2)
+    assert len(samples) >= 15
+    assert_rates(samples)
+    for s in samples:
+        assert s.temperature_c == pytest.approx(12.0, abs=1 / 16) and s.overrun is False
+        assert s.t_s is not None and clock.now_s() - 0.2 <= s.t_s <= clock.now_s()
+
+
+def test_lsm6_single_read_flags_a_sample_read_two_periods_late():
+    clock, board, drv = lsm6_gyro(fifo=False)
+    assert not any(s.overrun for s in poll(clock, drv.read, 0.3))
+    clock.advance(2.0 / 104 + 0.001)                        # the reader stalls two periods
+    late = drv.read()
+    assert len(late) == 1 and late[0].overrun is True
+    assert not any(s.overrun for s in poll(clock, drv.read, 0.1))
+
+
+# ---- LSM6 FIFO ------------------------------------------------------------------------------------------
+def test_lsm6_fifo_first_read_drops_only_the_settling_samples():
+    clock, board, drv = lsm6_gyro()
+    clock.advance(0.1)
+    n_made = backlog(board)
+    got = drv.read()
+    assert n_made >= 8 and len(got) == n_made - 2
+    assert_rates(got)
+
+
+@pytest.mark.parametrize("version", ["v5", "v6"])
+def test_lsm6_fifo_returns_a_single_waiting_sample(version):
+    clock, board, drv = lsm6_gyro(version)
+    poll(clock, drv.read, 0.2)
+    assert drv.read() == []
+    clock.advance(1.0 / 104)
+    got = drv.read()
+    assert len(got) == 1 and got[0].overrun is False
+    assert_rates(got)
+
+
+@pytest.mark.parametrize("torn_words", [1, 2])
+def test_lsm6ds33_fifo_realigns_after_a_partial_read(torn_words):
+    """FIFO_STATUS3 is the pattern index of the next word (0 = X): after someone read 1 or 2 words of a
+    sample, the driver skips the rest of it and every sample it returns is a whole X, Y, Z triple."""
+    clock, board, drv = lsm6_gyro()
+    poll(clock, drv.read, 0.2)
+    clock.advance(0.1)
+    whole = backlog(board)
+    board.bus.read(0x6B, 0x3E, 2 * torn_words)              # another master takes part of a sample
+    assert board.bus.read(0x6B, 0x3C, 1)[0] == torn_words
+    got = drv.read()
+    assert len(got) == whole - 1
+    assert_rates(got)
+    assert board.bus.read(0x6B, 0x3A, 2)[0] == 0
+
+
+@pytest.mark.parametrize("version, seconds", [("v5", 0.96), ("v5", 3.7), ("v6", 3.0)])
+def test_lsm6_fifo_count_uses_every_bit_of_diff_fifo(version, seconds):
+    """DIFF_FIFO: DS33 12 bits (FIFO_STATUS2 3:0 high, words), DSO 10 bits (FIFO_STATUS2 1:0, entries):
+    a backlog of hundreds of samples is read FIFO_BURST at a time, oldest first, none lost."""
+    clock, board, drv = lsm6_gyro(version)
+    poll(clock, drv.read, 0.2)
+    clock.advance(seconds)
+    waiting = backlog(board)
+    assert waiting * (3 if version == "v5" else 1) > 256
+    got = []
+    while True:
+        batch = drv.read()
+        if not batch:
+            break
+        assert len(batch) == min(lsm6.FIFO_BURST, waiting - len(got))
+        got += batch
+    assert len(got) == waiting
+    assert_rates(got)
+
+
+def test_lsm6dso_fifo_overrun_flags_the_oldest_sample_only():
+    """FIFO_STATUS2 bit 6 FIFO_OVR_IA: the continuous FIFO dropped its oldest entries."""
+    clock, board, drv = lsm6_gyro("v6")
+    poll(clock, drv.read, 0.2)
+    clock.advance(6.0)                                      # 624 samples into 512 entries
+    first = drv.read()
+    assert first[0].overrun is True and not any(s.overrun for s in first[1:])
+    rest = []
+    while batch := drv.read():
+        rest += batch
+    assert not any(s.overrun for s in rest)
+
+
+def test_lsm6_fifo_temperature_is_signed_and_read_once_a_second():
+    clock, board, drv = lsm6_gyro(t0=9.8)
+    board.world.temperature_c = 12.0
+    clock.advance(0.7)                                      # t = 10.5: first read, temperature read
+    assert drv.read()[-1].temperature_c == pytest.approx(12.0, abs=1 / 16)
+    board.world.temperature_c = 40.0
+    clock.advance(0.5)                                      # t = 11.0: 0.5 s later, not read again
+    assert drv.read()[-1].temperature_c == pytest.approx(12.0, abs=1 / 16)
+    clock.advance(0.5)                                      # t = 11.5: exactly 1 s later, read
+    assert clock.now_s() - 10.5 == lsm6.TEMP_PERIOD_S
+    assert drv.read()[-1].temperature_c == pytest.approx(40.0, abs=1 / 16)
+
+
+def test_lsm6_knows_when_its_configuration_was_lost():
+    clock, board, drv = lsm6_gyro()
+    assert drv.is_configured()
+    board.bus.write(0x6B, 0x11, b"\x00")                    # CTRL2_G: gyro powered down
+    assert not drv.is_configured()
+
+
+def test_lsm6_accelerometer_flags_a_late_read():
+    """No overrun flag outside the FIFO: a read more than 1.5 periods after the last is flagged."""
+    clock, board = sim("v5")
+    drv = lsm6.Lsm6Accel(board.bus, 0x6B, clock, lsm6.Lsm6AccelConfig(104, 2))
+    drv.configure()
+    on_time = poll(clock, drv.read, 0.3)
+    assert len(on_time) >= 25 and not any(s.overrun for s in on_time[1:])
+    assert all(s.overrun is False for s in on_time[1:])
+    clock.advance(3.0 / 104)
+    late = drv.read()
+    assert late is not None and late.overrun is True and late.t_s == clock.now_s()
+
+
+# ---- L3G -------------------------------------------------------------------------------------------------
+def l3g_board(profile="paper", t0=10.0, bias=BIAS, **sim_kw):
+    clock, board = sim("v1", t0, ErrorModel(gyro=GyroErrors(bias_rad_s=bias)), **sim_kw)
+    mini = open_board(board.bus, clock, profile=profile)
+    board.gyro.refresh(), board.mag.refresh()
+    return clock, board, mini
+
+
+def test_l3g_single_read_decodes_rate_and_temperature_and_no_duplicates():
+    """§3.3, §5.2: OUT_TEMP (≈ 25 − raw °C, signed), STATUS_REG, then X, Y, Z little-endian, one burst."""
+    clock, board, mini = l3g_board()
+    board.world.temperature_c = 31.0
+    samples = poll(clock, mini.read_gyro, 0.2)
+    assert len(samples) >= 15
+    assert_rates(samples)
+    assert all(s.temperature_c == pytest.approx(31.0, abs=1.0) and s.overrun is False for s in samples)
+    assert all(s.t_s is not None and s.t_s <= clock.now_s() for s in samples)
+    assert mini.read_gyro() == []                           # no new data: nothing
+
+
+def test_l3g_single_read_flags_a_late_sample():
+    clock, board, mini = l3g_board()
+    poll(clock, mini.read_gyro, 0.3)
+    clock.advance(0.031)                                    # three periods at 100 Hz
+    late = mini.read_gyro()
+    assert len(late) == 1 and late[0].overrun is True
+
+
+def test_l3g_single_read_trusts_the_chips_overrun_flag():
+    """A chip 45 % fast overwrites unread samples (STATUS_REG ZYXOR) while the host's clock sees only
+    one period go by: the flag alone marks those samples."""
+    clock, board, mini = l3g_board(rate_errors={"gyro": 0.45})
+    got = poll(clock, mini.read_gyro, 0.5, dt_s=0.01)
+    assert sum(s.overrun for s in got) >= 10
+
+
+def test_l3g_fifo_returns_a_single_waiting_sample():
+    clock, board, mini = l3g_board(profile="default")
+    poll(clock, mini.read_gyro, 0.2)
+    assert mini.read_gyro() == []
+    clock.advance(0.0101)
+    got = mini.read_gyro()
+    assert len(got) == 1
+    assert_rates(got)
+
+
+def test_l3g_fifo_temperature_is_read_again_exactly_a_second_later():
+    clock, board, mini = l3g_board(profile="default", t0=9.8)
+    board.world.temperature_c = 20.0
+    clock.advance(0.7)                                      # t = 10.5
+    assert mini.read_gyro()[-1].temperature_c == pytest.approx(20.0, abs=1.0)
+    board.world.temperature_c = 35.0
+    clock.advance(0.5)
+    assert mini.read_gyro()[-1].temperature_c == pytest.approx(20.0, abs=1.0)
+    clock.advance(0.5)                                      # t = 11.5: TEMP_PERIOD_S after 10.5
+    assert clock.now_s() - 10.5 == l3g.TEMP_PERIOD_S
+    assert mini.read_gyro()[-1].temperature_c == pytest.approx(35.0, abs=1.0)
+
+
+def test_l3g_a_rate_at_the_negative_clip_is_saturated():
+    clock, board, mini = l3g_board(bias=(0.1, -45.0, 0.2))     # −2578 °/s: beyond the ±2294 °/s of 32768 counts
+    got = poll(clock, mini.read_gyro, 0.1)
+    assert got[-1].raw[1] == -32768
+    assert mini.health["gyro"].saturated_axes == (1,)
+
+
+# ---- LIS3MDL: every range's sensitivity (§4: 6842 / 3421 / 2281 / 1711 LSB/gauss) -------------------------
+@pytest.mark.parametrize("range_gauss, lsb_per_gauss", [(4, 6842), (8, 3421), (12, 2281), (16, 1711)])
+def test_lis3mdl_decodes_each_range(range_gauss, lsb_per_gauss):
+    clock, board = sim("v5")
+    board.world.field_ned_gauss = (0.21, -0.05, 0.43)
+    drv = lis3mdl.Lis3mdlMag(board.bus, 0x1E, clock, lis3mdl.Lis3mdlConfig(odr_hz=80, mode="high",
+                                                                           range_gauss=range_gauss))
+    drv.configure()
+    got = poll(clock, drv.read, 0.2)
+    assert got
+    m = got[-1]
+    truth = board.world.true_field_gauss(m.t_s)
+    for i in range(3):
+        assert m.field_gauss[i] == pytest.approx(m.raw[i] / lsb_per_gauss, rel=1e-12)
+        assert abs(m.field_gauss[i] - truth[i]) <= 0.5 / lsb_per_gauss + 1e-12
+    assert m.valid
+
+
+# ---- LSM303DLx magnetometer: SR_REG_M, the read lock, the 12-bit top ------------------------------------
+def test_dlm_magnetometer_with_no_new_data_releases_no_lock():
+    clock, board, mini = l3g_board()
+    poll(clock, mini.read_mag, 0.2)
+    assert mini.read_mag() is None and mini.read_mag() is None
+    assert mini.health["mag"].unlocked == 0
+
+
+def test_dlm_magnetometer_counts_every_lock_it_releases():
+    clock, board, mini = l3g_board()
+    poll(clock, mini.read_mag, 0.2)
+    for k in (1, 2):
+        board.bus.read(0x1E, 0x03, 2)                       # a read cut short leaves the data locked
+        clock.advance(0.01)
+        assert mini.read_mag() is None and mini.health["mag"].unlocked == k
+        assert poll(clock, mini.read_mag, 0.02)             # data flows again
+
+
+def test_dlm_magnetometer_at_the_top_of_its_12_bits_is_saturated_but_valid():
+    """±5.6 G: 330 LSB/gauss on X (§2.2); 2047 is the largest count before the −4096 overflow marker."""
+    clock, board, mini = l3g_board()
+    board.world.field_ned_gauss = (2047 / 330, 0.0, 0.0)
+    m = poll(clock, mini.read_mag, 0.1)[-1]
+    assert m.raw[0] == 2047 and m.valid
+    assert 0 in mini.health["mag"].saturated_axes
