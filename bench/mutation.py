@@ -7,8 +7,9 @@ in a throw-away copy of the repository (nothing is written here), niced: the mac
     nice -n 10 python bench/mutation.py --listed         # the issue's 15 hand-made mutants
     python bench/mutation.py --list
 
-Prints, per module: mutants, killed, survived, no tests, timeouts, and the kill rate
-killed / (mutants - no tests - equivalent), then the survivors' names (`mutmut show NAME` in the
+Prints, per module: mutants, killed, survived, no tests, timeouts, the kill rate
+(killed + timeouts) / (mutants - no tests) and the same over all mutants ("no tests" counted as
+survivors), then the survivors' names (`mutmut show NAME` in the
 copy prints the diff). Results are in MUTATION.md next to this script.
 """
 from __future__ import annotations
@@ -211,7 +212,7 @@ def main() -> int:
         print("mutmut is not installed: pip install -e '.[mutation]'", file=sys.stderr)
         return 2
     workdir = Path(args.workdir or tempfile.mkdtemp(prefix="minimu-mutation-"))
-    print(f"| module | mutants | killed | survived | no tests | timeout | kill rate |\n|---|---|---|---|---|---|---|")
+    print("| module | mutants | killed | survived | no tests | timeout | kill rate | of all |\n|---|---|---|---|---|---|---|---|")
     survivors = {}
     for key in args.keys or list(MODULES):
         by = run(key, workdir, args.children)
@@ -219,7 +220,9 @@ def main() -> int:
         killed, surv, none = len(by.get("killed", [])), len(by.get("survived", [])), len(by.get("no tests", []))
         tout = len(by.get("timeout", []))
         rate = (killed + tout) / max(1, n - none)
-        print(f"| {MODULES[key][0]} | {n} | {killed} | {surv} | {none} | {tout} | {rate:.0%} |", flush=True)
+        of_all = (killed + tout) / max(1, n)            # "no tests" counted as survivors
+        print(f"| {MODULES[key][0]} | {n} | {killed} | {surv} | {none} | {tout} | {rate:.0%} | {of_all:.0%} |",
+              flush=True)
         survivors[key] = by.get("survived", []) + by.get("no tests", [])
     for key, names in survivors.items():
         if names:
