@@ -450,3 +450,13 @@ def test_dlm_magnetometer_at_the_top_of_its_12_bits_is_saturated_but_valid():
     m = poll(clock, mini.read_mag, 0.1)[-1]
     assert m.raw[0] == 2047 and m.valid
     assert 0 in mini.health["mag"].saturated_axes
+
+
+@pytest.mark.parametrize("version", ["v5", "v6"])
+def test_lsm6_an_empty_fifo_costs_one_bus_transaction(version):
+    """Bus time is the budget (reference §5.4): finding the FIFO empty is one FIFO_STATUS read, no data read."""
+    clock, board, drv = lsm6_gyro(version)
+    poll(clock, drv.read, 0.2)
+    before = board.bus.transactions
+    assert drv.read() == []
+    assert board.bus.transactions - before == 1
