@@ -285,7 +285,7 @@ def test_lsm6_fifo_count_uses_every_bit_of_diff_fifo(version, seconds):
     waiting = backlog(board)
     assert waiting * (3 if version == "v5" else 1) > 256
     got = []
-    while True:
+    for _ in range(100):                                    # bounded: the FIFO holds < 100 bursts
         batch = drv.read()
         if not batch:
             break
@@ -303,7 +303,10 @@ def test_lsm6dso_fifo_overrun_flags_the_oldest_sample_only():
     first = drv.read()
     assert first[0].overrun is True and not any(s.overrun for s in first[1:])
     rest = []
-    while batch := drv.read():
+    for _ in range(100):
+        batch = drv.read()
+        if not batch:
+            break
         rest += batch
     assert not any(s.overrun for s in rest)
 
