@@ -3,6 +3,7 @@
     nice -n 10 python bench/broad_board.py [--versions v1,v5] [--profiles paper,accuracy]
                                            [--seeds 1,2,3] [--trials 05,24] [--filter quaternion]
                                            [--set KEY=VALUE ...] [--no-vqf] [--lead]
+                                           [--residual hard_iron_gauss=0 ...]
 
 Each recording runs through `mavlink.unit.board_replay.replay_board` (the simulated chips at their
 seeded true rates, bandwidth, range, noise and calibration residual, read by the real drivers on
@@ -11,6 +12,9 @@ VQF's (9D, default parameters, `pip install vqf`, bench-only) on the *identical 
 (the same samples, stamped as the drivers stamp them: VQF gets their mean period) are scored with
 the official BROAD metric of ../shared/tools/broad_score.py at the input rows, each estimate held
 from the true instant of its gyro sample. Prints mean total RMSE per cell and the ratio.
+`--residual FIELD=VALUE` changes one limit of the calibration residual (`board_replay.Residual`),
+e.g. `hard_iron_gauss=0` for what a perfectly known hard iron would give: the part of the error
+that the residual hard iron costs (issue 18's closing notes).
 """
 from __future__ import annotations
 
@@ -38,15 +42,17 @@ def _vqf_quat(res):
 
 
 def _run(job):
-    path, version, profile, seed, fname, settings, with_vqf, lead = job
+    path, version, profile, seed, fname, settings, with_vqf, lead, residual = job
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
     from ahrs.drivers.minimu9 import board_config
     from ahrs.fusion.base import make_filter
-    from mavlink.unit.board_replay import UT_PER_GAUSS, replay_board
+    from dataclasses import replace
+    from mavlink.unit.board_replay import UT_PER_GAUSS, Residual, replay_board
     bs = _tool()
     rec = bs.load_recordings(path.parent, [path.stem])[0]
     res = replay_board(rec["t"], rec["gyr"], rec["acc"], rec["mag"] / UT_PER_GAUSS, make_filter(fname, **settings),
-                       version, board_config(version, profile), seed, lead=lead)
+                       version, board_config(version, profile), seed, residual=replace(Residual(), **residual),
+                       lead=lead)
     score = lambda q: bs.broad_rmse(q, rec["quat"], rec["movement"])["total"]  # noqa: E731
     ours = score(bs.quat_mult(bs.C_NED, res.at(rec["t"])))
     # VQF's earth frame is already BROAD's ENU (x east, y magnetic north, z up)
@@ -64,14 +70,24 @@ def main() -> int:
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     p.add_argument("--no-vqf", action="store_true")
     p.add_argument("--lead", action="store_true", help="tell the filter the gyro's group delay (set_delay)")
+    p.add_argument("--residual", action="append", default=[], metavar="FIELD=VALUE",
+                   help="one calibration-residual limit (board_replay.Residual), e.g. hard_iron_gauss=0")
     p.add_argument("--per-recording", action="store_true")
     p.add_argument("--jobs", type=int, default=2)
     args = p.parse_args()
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
     from mavlink.cli.replay import _parse_settings
     settings = _parse_settings(args.set)
+    from mavlink.unit.board_replay import Residual
+    fields = set(Residual.__dataclass_fields__)
+    residual = {}
+    for item in args.residual:
+        key, _, value = item.partition("=")
+        if key not in fields:
+            p.error(f"--residual {item!r}: choose one of {', '.join(sorted(fields))}")
+        residual[key] = float(value)
     files = recordings(args.trials)
-    jobs = [(f, v, pr, int(s), args.filter, settings, not args.no_vqf, args.lead)
+    jobs = [(f, v, pr, int(s), args.filter, settings, not args.no_vqf, args.lead, residual)
             for v in args.versions.split(",") for pr in args.profiles.split(",")
             for s in args.seeds.split(",") for f in files]
     with Pool(args.jobs) as pool:
