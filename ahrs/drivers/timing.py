@@ -99,6 +99,14 @@ class SampleClock:
             T = self._period_s
             phase = min(t - kk * T for t, kk in self._points)      # the band's lower edge
             stamps = [min(t_read_s, phase + (k - n + 1 + i) * T) for i in range(n)]
+        # never backwards: a less-late read lowers the phase (or warm-up's read-time stamps meet
+        # the fitted line) and would put a sample before one already stamped, which the filter
+        # drops as out of order; the step goes to the next sample instead (Σdt is kept)
+        prev = self._last_stamp_s
+        for i, s in enumerate(stamps):
+            if prev is not None and s <= prev:
+                stamps[i] = s = min(t_read_s, prev + 1e-6)
+            prev = s
         self._last_stamp_s = stamps[-1]
         return stamps
 

@@ -76,6 +76,17 @@ def test_each_delivered_gyro_sample_is_stamped_with_its_true_instant(version):
     assert len(stamps) == len(res.q_ned_sensor) == len(res.gyro_rad_s)
 
 
+@pytest.mark.parametrize("version", ["v1", "v2", "v5"])
+def test_the_filter_drops_no_sample_as_out_of_order(version):
+    # the drivers' stamps (what the filter gets) never step back: a FIFO read less late than the
+    # ones before lowered the phase, and the sample it stamped early was dropped (issue 18)
+    t, g, a, m, _ = _truth(seconds=60.0, rate_hz=100.0)
+    filt = make_filter("quaternion")
+    res = replay_board(t, g, a, m / 100.0, filt, version, board_config(version, "accuracy"), seed=1)
+    assert np.all(np.diff(res.t_stamp_s) > 0)
+    assert filt.estimate().out_of_order == 0
+
+
 def test_no_residual_means_nominal_rates_and_the_same_draw_for_the_same_seed():
     t, g, a, m, _ = _truth(seconds=2.0)
     one = replay_board(t, g, a, m / 100.0, make_filter("quaternion"), "v1", seed=5, residual=Residual.none())
