@@ -127,6 +127,7 @@ def test_the_scale_is_normalised_to_det_one_or_to_the_expected_field():
     m = readings()
     s0 = np.linalg.inv(W) * 2.0
     s, radius = me._normalise_scale(s0, m, O, None)
+    assert np.linalg.det(s0) > 1.0
     assert np.linalg.det(s) == pytest.approx(1.0, rel=1e-12)
     assert radius == pytest.approx(float(np.linalg.norm((m - O) @ s, axis=1).mean()), rel=1e-12)
     s, radius = me._normalise_scale(s0, m, O, 0.5)
@@ -282,3 +283,96 @@ def test_a_failed_fit_refuses_to_become_a_model_and_says_why():
         fit_mag_ellipsoid(readings(n=50)).to_model()
     assert str(err.value) == f"compass calibration failed: 50 samples, need {MIN_SAMPLES}"
     assert err.value.status == FitStatus.TOO_FEW_SAMPLES.value
+
+
+# ---- limits at their edges, and the pieces on harder data ----------------------------------------------
+def lopsided(n=300):
+    """An exact ellipsoid sampled unevenly (a hemisphere twice as densely): the mean is not the centre."""
+    u = directions(n)
+    u = np.vstack([u, u[u[:, 2] > 0]])
+    return R * u @ W.T + O
+
+
+def test_the_algebraic_start_is_exact_when_the_mean_is_not_the_centre():
+    m = lopsided()
+    assert np.linalg.norm(m.mean(axis=0) - O) > 0.05
+    o, s, radius = me.algebraic_ellipsoid(m)
+    np.testing.assert_allclose(o, O, atol=1e-9)
+    np.testing.assert_allclose(np.linalg.norm((m - o) @ s, axis=1), 1.0, atol=1e-9)
+
+
+def test_identical_samples_are_refused_without_a_numpy_warning():
+    import warnings
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert me.algebraic_ellipsoid(np.tile(O, (150, 1))) is None
+
+
+def test_max_iterations_is_the_number_of_iterations_allowed():
+    m = readings(noise=0.01)
+    start = (O + 0.2, np.eye(3) * 3.0, 1.0)
+    o, s, it, converged = me.refine_ellipsoid(m, *start, max_iterations=50)
+    assert converged and it >= 3
+    assert me.refine_ellipsoid(m, *start, max_iterations=it)[2:] == (it, True)
+    o2, s2, it2, converged2 = me.refine_ellipsoid(m, *start, max_iterations=it - 1)
+    assert (it2, converged2) == (it - 1, False)
+    p0 = me._pack(start[0], start[1])
+    assert me._cost(m, me._pack(o2, s2), 1.0) < me._cost(m, p0, 1.0)     # the iterations did work
+
+
+def test_the_scale_normalisation_also_grows_a_small_soft_iron():
+    s, _ = me._normalise_scale(np.linalg.inv(W) * 0.5, readings(), O, None)
+    assert np.linalg.det(s) == pytest.approx(1.0, rel=1e-12)
+
+
+def test_a_coverage_exactly_at_the_limit_is_enough():
+    m = readings()
+    cov = fit_mag_ellipsoid(m).coverage
+    assert fit_mag_ellipsoid(m, min_coverage=cov).ok
+
+
+def test_the_precheck_coverage_exactly_at_its_share_of_the_limit_passes_to_the_fit():
+    m = R * directions(2000, cap=0.8) + O
+    cov0 = me.geodesic.coverage(m - me.sphere_centre(m))
+    limit = cov0 / me.PRECHECK_COVERAGE_SHARE
+    assert me.PRECHECK_COVERAGE_SHARE * limit == cov0                   # precondition: exact
+    fit = fit_mag_ellipsoid(m, min_coverage=limit)
+    assert fit.fit_status is FitStatus.POOR_COVERAGE and fit.iterations > 0
+    assert fit.message == f"orientations cover {fit.coverage:.0%} of the sphere"
+
+
+def test_no_ellipsoid_exactly_at_the_coverage_limit_is_degenerate_not_poor_coverage():
+    m = hyperboloid()
+    cov0 = me.geodesic.coverage(m - me.sphere_centre(m))
+    fit = fit_mag_ellipsoid(m, min_coverage=cov0)
+    assert fit.fit_status is FitStatus.DEGENERATE and fit.n_samples == len(m)
+    fit = fit_mag_ellipsoid(m, min_coverage=cov0 + 0.05)
+    assert fit.fit_status is FitStatus.POOR_COVERAGE and fit.n_samples == len(m) and fit.coverage == cov0
+
+
+def _accept(s, **fit):
+    base = dict(iterations=4, coverage=1.0, field_strength_gauss=0.45, offset_gauss=(0.0, 0.0, 0.0),
+                fitness_mgauss=1.0)
+    base.update(fit)
+    return me._acceptance(base, True, np.asarray(s, float), MIN_COVERAGE, me.MAX_OFFSET_GAUSS, me.TOLERANCE_MGAUSS)
+
+
+def test_a_converged_soft_iron_that_is_not_positive_definite_is_not_converged():
+    """|S·d| cannot tell S from S with an eigenvalue's sign flipped: such an S is refused, and so is a
+    singular one."""
+    for s in (np.diag([1.0, 1.0, -1.0]), np.diag([1.0, 1.0, 0.0])):
+        assert _accept(s) == (FitStatus.NOT_CONVERGED, "the fit did not converge in 4 iterations")
+    assert _accept(np.diag([1.0, 1.0, np.nan]))[0] is FitStatus.NOT_CONVERGED
+    assert _accept(np.eye(3)) is None
+
+
+def test_the_soft_iron_limits_are_exclusive_and_the_message_rounds_to_three_decimals():
+    lo, hi = DIAG_BOUNDS
+    assert _accept(np.diag([lo, 1.0, 1.0]))[0] is FitStatus.DIAG_SCALING
+    assert _accept(np.diag([1.0, hi, 1.0]))[0] is FitStatus.DIAG_SCALING
+    s = [[1.0, 0.12345, 0.0], [0.12345, 1.0, -0.5], [0.0, -0.5, 1.0]]
+    assert _accept(s) is None
+    s = [[2.0, 0.12345, me.MAX_OFFDIAG], [0.12345, 2.5, -0.5], [me.MAX_OFFDIAG, -0.5, 2.0]]
+    assert np.linalg.eigvalsh(s).min() > 0
+    assert _accept(s) == (FitStatus.DIAG_SCALING, "soft iron diag [2.0, 2.5, 2.0] off-diag [0.123, 1.0, -0.5] "
+                                                  "out of range")
