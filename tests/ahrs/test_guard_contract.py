@@ -195,3 +195,40 @@ def test_tell_ranges_gives_a_filter_the_boards_full_scales():
     f.update(0.0, (math.radians(249), 0.0, 0.0), (0.0, 0.0, 1.99 * G), None)
     assert f.estimate().saturated == 2
     tell_ranges(object(), _Board(_Gyro(250), _Accel(2)))          # a filter without set_ranges: nothing
+
+
+def test_a_fresh_or_reset_guard_flags_nothing():
+    g = SampleGuard()
+    assert g.accel_ignored is False and g.accel_saturated_now is False
+    g.check(1.0, None, (math.nan, 0.0, 0.0), None)
+    g.reset()
+    assert g.accel_ignored is False and g.accel_saturated_now is False
+
+
+def test_a_full_scale_on_any_single_axis_is_saturated_and_each_sample_counts():
+    g = SampleGuard()
+    g.set_ranges(gyro_rad_s=10.0, accel_m_s2=20.0)
+    for i, (gyro, accel) in enumerate((((9.8, 0.0, 0.0), (19.6, 0.0, 0.0)), ((0.0, 9.8, 0.0), (0.0, -19.6, 0.0)),
+                                       ((0.0, 0.0, -9.8), (0.0, 0.0, 19.6)))):
+        g.check(1.0 + i, gyro, accel, None)
+        assert g.gyro_saturated == i + 1 and g.accel_saturated == i + 1 and g.accel_saturated_now
+
+
+@pytest.mark.parametrize("full_scale, clip", [(0.0, math.inf), (0.5, SATURATED_FRACTION * 0.5)])
+def test_any_positive_full_scale_is_taken_and_zero_is_unknown(full_scale, clip):
+    g = SampleGuard()
+    g.set_ranges(gyro_rad_s=full_scale, accel_m_s2=full_scale)
+    assert g.gyro_clip_rad_s == clip and g.accel_clip_m_s2 == clip
+
+
+def test_after_a_resync_the_count_towards_the_next_one_starts_from_zero():
+    g = SampleGuard()
+    g.check(100.0, GYRO, None, None)
+    for i in range(RESYNC_SAMPLES):
+        g.check(50.0 + 0.01 * i, GYRO, None, None)
+    assert g.resynced == {"gyro"}
+    t = g.last["gyro"]
+    for i in range(RESYNC_SAMPLES - 1):                        # the clock jumps back again at once
+        assert g.check(1.0 + 0.01 * i, GYRO, None, None)[0] is None
+    assert g.last["gyro"] == t
+    assert g.check(2.0, GYRO, None, None)[0] == GYRO and g.resynced == {"gyro"}
