@@ -376,3 +376,45 @@ def test_the_soft_iron_limits_are_exclusive_and_the_message_rounds_to_three_deci
     assert np.linalg.eigvalsh(s).min() > 0
     assert _accept(s) == (FitStatus.DIAG_SCALING, "soft iron diag [2.0, 2.5, 2.0] off-diag [0.123, 1.0, -0.5] "
                                                   "out of range")
+
+
+def test_the_fitness_is_the_rms_geometric_residual_in_mgauss():
+    m = readings(noise=0.004, seed=3)
+    fit = fit_mag_ellipsoid(m)
+    resid = np.linalg.norm((m - np.asarray(fit.offset_gauss)) @ np.asarray(fit.soft_iron), axis=1) \
+        - fit.field_strength_gauss
+    assert fit.fitness_mgauss == pytest.approx(math.sqrt(np.mean(resid ** 2)) * 1e3, rel=1e-9)
+
+
+def test_samples_that_are_all_one_point_are_refused_without_dividing_by_zero():
+    import warnings
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert me.algebraic_ellipsoid(np.tile((0.25, -0.5, 0.125), (150, 1))) is None   # spread exactly 0
+
+
+def test_levenberg_marquardt_near_the_minimum_takes_gauss_newton_steps():
+    m = readings(noise=0.01)
+    for start in ((O + 0.01, np.linalg.inv(W) / R * 1.02), (O + 0.05, np.linalg.inv(W) / R * 1.1)):
+        o, s, it, converged = me.refine_ellipsoid(m, *start, 1.0)
+        assert converged and it <= 10
+
+
+def test_levenberg_marquardt_never_calls_a_worse_point_converged():
+    """From a start far off (hard iron 0.6 gauss out, soft iron half) it may run out of iterations,
+    but whatever it returns is no worse than where it started."""
+    m = readings(noise=0.002)
+    start = (O + 0.6, np.eye(3) * 0.5)
+    o, s, it, converged = me.refine_ellipsoid(m, *start, 1.0)
+    assert me._cost(m, me._pack(o, s), 1.0) <= me._cost(m, me._pack(*start), 1.0)
+
+
+def test_the_scale_normalisation_leaves_a_singular_or_empty_fit_alone():
+    import warnings
+    m = readings()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        s, radius = me._normalise_scale(np.diag([1.0, 1.0, 0.0]), m, O, None)      # det 0: not scaled
+        assert s.tolist() == np.diag([1.0, 1.0, 0.0]).tolist()
+        s, radius = me._normalise_scale(np.eye(3), np.tile(O, (10, 1)), O, 0.5)   # radius 0: not scaled
+        assert s.tolist() == np.eye(3).tolist() and radius == 0.0
