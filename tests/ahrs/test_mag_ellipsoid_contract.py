@@ -400,13 +400,18 @@ def test_levenberg_marquardt_near_the_minimum_takes_gauss_newton_steps():
         assert converged and it <= 10
 
 
-def test_levenberg_marquardt_never_calls_a_worse_point_converged():
+def test_levenberg_marquardt_says_converged_only_at_the_minimum():
     """From a start far off (hard iron 0.6 gauss out, soft iron half) it may run out of iterations,
-    but whatever it returns is no worse than where it started."""
+    but it never calls a point converged that is not the minimum, and never returns a worse one."""
     m = readings(noise=0.002)
+    o, s, _, converged = me.refine_ellipsoid(m, O, np.linalg.inv(W) / R, 1.0)
+    assert converged
+    best = me._cost(m, me._pack(o, s), 1.0)
     start = (O + 0.6, np.eye(3) * 0.5)
     o, s, it, converged = me.refine_ellipsoid(m, *start, 1.0)
-    assert me._cost(m, me._pack(o, s), 1.0) <= me._cost(m, me._pack(*start), 1.0)
+    cost = me._cost(m, me._pack(o, s), 1.0)
+    assert cost <= me._cost(m, me._pack(*start), 1.0)
+    assert not converged or cost <= best * 1.01
 
 
 def test_the_scale_normalisation_leaves_a_singular_or_empty_fit_alone():
