@@ -2,7 +2,7 @@
 
     nice -n 10 python bench/broad_board.py [--versions v1,v5] [--profiles paper,accuracy]
                                            [--seeds 1,2,3] [--trials 05,24] [--filter quaternion]
-                                           [--set KEY=VALUE ...] [--no-vqf] [--lead]
+                                           [--set KEY=VALUE ...] [--no-vqf] [--no-lead]
                                            [--residual hard_iron_gauss=0 ...]
 
 Each recording runs through `mavlink.unit.board_replay.replay_board` (the simulated chips at their
@@ -69,7 +69,8 @@ def main() -> int:
     p.add_argument("--filter", default="quaternion")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     p.add_argument("--no-vqf", action="store_true")
-    p.add_argument("--lead", action="store_true", help="tell the filter the gyro's group delay (set_delay)")
+    p.add_argument("--no-lead", action="store_true",
+                   help="do not make up the gyro's group delay (the unit's AHRS_QF_LEAD 0; default: as the unit)")
     p.add_argument("--residual", action="append", default=[], metavar="FIELD=VALUE",
                    help="one calibration-residual limit (board_replay.Residual), e.g. hard_iron_gauss=0")
     p.add_argument("--per-recording", action="store_true")
@@ -87,7 +88,7 @@ def main() -> int:
             p.error(f"--residual {item!r}: choose one of {', '.join(sorted(fields))}")
         residual[key] = float(value)
     files = recordings(args.trials)
-    jobs = [(f, v, pr, int(s), args.filter, settings, not args.no_vqf, args.lead, residual)
+    jobs = [(f, v, pr, int(s), args.filter, settings, not args.no_vqf, not args.no_lead, residual)
             for v in args.versions.split(",") for pr in args.profiles.split(",")
             for s in args.seeds.split(",") for f in files]
     with Pool(args.jobs) as pool:

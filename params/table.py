@@ -188,6 +188,11 @@ TABLE: tuple[ParamSpec, ...] = (
             ParamSpec("CAL_NARRATE", I, 0, 0, 1, "", "1: narrate calibrations with PX4's [cal] STATUSTEXTs "
                       "(MAVSDK, QGC's PX4 page) and detect accelerometer poses without confirmation; "
                       "always on with MAV_PROFILE 2")),
+    # -- the gyro's own filter delay (issue 18; mavlink/unit/chip_filters.py) ----------------------------- 52
+    *_group("filter",
+            ParamSpec("AHRS_QF_LEAD", I, 1, 0, 1, "", "quaternion filter: 1 report the orientation carried "
+                      "forward over the gyro chip's filter delay (its group delay at the configured rate "
+                      "and bandwidth), so turns are not reported late; 0 as filtered")),
 )
 
 BY_NAME: dict[str, ParamSpec] = {spec.name: spec for spec in TABLE}

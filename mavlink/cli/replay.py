@@ -3,7 +3,7 @@
     minimu-ahrs replay --input IN.csv|IN.tlog --output OUT.csv [--params FILE.parm]
                        [--filter NAME] [--set KEY=VALUE ...]
     minimu-ahrs replay --board v1|v2|v3|v5|v6 [--chips accuracy|default|paper] [--seed N]
-                       [--mag-unit uT|gauss] [--no-residual] --input TRUTH.csv --output OUT.csv
+                       [--mag-unit uT|gauss] [--no-residual] [--no-lead] --input TRUTH.csv --output OUT.csv
 
 With `--board`, the CSV is taken as the true physical signals (every sensor in every row, any high
 rate) and runs through the simulated board read by the real drivers (mavlink.unit.board_replay):
@@ -16,6 +16,10 @@ Which calibration and filter: a tlog replays with the parameters the unit record
 calibration or filter tuning); `--no-log-params` starts from the defaults instead. A CSV uses the
 defaults plus `--params`; without any parameters its values go to the filter unchanged (the BROAD
 scoring contract). `--filter` and `--set` override the filter the parameters choose.
+
+The gyro chip's filter delay: the unit reports its orientation carried forward over it (AHRS_QF_LEAD),
+and a tlog records it, so a tlog replays with it (unless its parameters say AHRS_QF_LEAD 0); `--board`
+makes up the simulated chip's delay as the unit would (`--no-lead`: not); a CSV has no chip delay.
 
 The formats are described in `ahrs.replay`. The output is written to a temporary file next to
 OUT.csv and renamed when the whole input was read, so a malformed input leaves no partial output.
@@ -57,6 +61,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="with --board: the unit of the CSV's magnetometer columns (default uT, as BROAD)")
     parser.add_argument("--no-residual", action="store_true",
                         help="with --board: a perfect calibration and exact oscillators (noise and chip limits only)")
+    parser.add_argument("--no-lead", action="store_true",
+                        help="with --board: do not make up the gyro chip's filter delay (the unit's AHRS_QF_LEAD 0)")
 
 
 def _parse_settings(pairs: list[str]) -> dict[str, object]:
@@ -162,6 +168,15 @@ def _filter_and_models(args: argparse.Namespace, values: dict[str, float]):
     return make_filter(name, **{**filter_settings, **overrides}), settings.sensor_models(registry)
 
 
+def _lead_as_recorded(filt, path: str, values: dict[str, float]) -> None:
+    """Give the filter the gyro delay the log recorded, as the unit did unless AHRS_QF_LEAD was 0."""
+    from mavlink.protocol.tlog import recorded_gyro_delay_s
+    from mavlink.unit.chip_filters import tell_delay
+    from params.table import BY_NAME
+    if values.get("AHRS_QF_LEAD", BY_NAME["AHRS_QF_LEAD"].default):
+        tell_delay(filt, recorded_gyro_delay_s(Path(path).read_bytes(), path))
+
+
 def _board_run(args: argparse.Namespace) -> int:
     """--board: the CSV as truth through the simulated board; one output row per input row."""
     import sys
@@ -183,7 +198,7 @@ def _board_run(args: argparse.Namespace) -> int:
     filt = make_filter(args.filter or DEFAULT_FILTER, **_parse_settings(args.set))
     profile = args.chips or SERVICE_PROFILE
     res = replay_board(t, vec(2), vec(3), mag, filt, args.board, board_config(args.board, profile), args.seed,
-                       Residual.none() if args.no_residual else Residual())
+                       Residual.none() if args.no_residual else Residual(), lead=not args.no_lead)
     q = res.at(t)
     lines = [OUTPUT_HEADER + "\n"] + [f"{r[0]},{w:.9f},{x:.9f},{y:.9f},{z:.9f}\n" for r, (w, x, y, z) in zip(rows, q)]
     if args.output == "-":
@@ -206,7 +221,10 @@ def run(args: argparse.Namespace) -> int:
     if args.board:
         return _board_run(args)
     tlog = args.input != "-" and _is_tlog(args.input)
-    filt, models = _filter_and_models(args, _parameter_values(args, tlog))
+    values = _parameter_values(args, tlog)
+    filt, models = _filter_and_models(args, values)
+    if tlog:
+        _lead_as_recorded(filt, args.input, values)
     if args.input == "-":
         source, source_name = sys.stdin, "<stdin>"
     elif tlog:

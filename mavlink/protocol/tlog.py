@@ -10,6 +10,8 @@ recomputed, so the logged frame is the same message, unsigned.
 
 What a recording holds (one file, in the order things happened):
 - PARAM_VALUE for every parameter, at the start: the settings the estimate was made with;
+- one NAMED_VALUE_FLOAT `GYR_DELAY` after them: the gyro chip's filter delay in s, which the
+  unit's filter makes up when AHRS_QF_LEAD is 1 (`recorded_gyro_delay_s`);
 - one HIGHRES_IMU per sensor sample read (sample-per-message): `time_usec` is the sample's own
   time since boot, `fields_updated` says which sensor it is (accel 0x007, gyro 0x038, mag 0x1C0,
   temperature 0x1000), values in SI as the drivers give them, uncalibrated, in the sensor frame;
@@ -42,6 +44,7 @@ log = logging.getLogger(__name__)
 
 STAMP = struct.Struct(">Q")
 ACCEL_BITS, GYRO_BITS, MAG_BITS, TEMP_BITS = 0x007, 0x038, 0x1C0, 0x1000
+GYRO_DELAY_NAME = "GYR_DELAY"    # NAMED_VALUE_FLOAT name (at most 10 characters)
 RECORD_QUAT_HZ = 25.0            # ATTITUDE_QUATERNION in the log when the link default is off
 FLUSH_PERIOD_S = 1.0             # at most this much of a log is lost if the unit loses power
 
@@ -167,6 +170,9 @@ class Recorder:
             msg = M.MAVLink_param_value_message(spec.name.encode(), float(value),
                                                 M.MAV_PARAM_TYPE_REAL32, len(items), i)
             self.writer.write(self.service.encoder.encode(msg))
+        delay = M.MAVLink_named_value_float_message(0, GYRO_DELAY_NAME.encode(),
+                                                    float(getattr(self.service.sampler, "gyro_delay_s", 0.0)))
+        self.writer.write(self.service.encoder.encode(delay))
 
     def on_sample(self, sample) -> None:
         if isinstance(sample, MagSample) and not sample.valid:
@@ -303,6 +309,18 @@ def recorded_params(data: bytes, source: str = "<tlog>") -> dict[str, float]:
         elif msg.get_type() == "HIGHRES_IMU" and values:
             break                                   # the parameters come before the first sample
     return values
+
+
+def recorded_gyro_delay_s(data: bytes, source: str = "<tlog>") -> float:
+    """The gyro delay a log recorded after its parameters (0 for a log from before it was recorded)."""
+    for _, msg in iter_messages(data, source):
+        if msg.get_type() == "NAMED_VALUE_FLOAT":
+            name = msg.name if isinstance(msg.name, str) else msg.name.decode("ascii", "replace")
+            if name.rstrip("\x00") == GYRO_DELAY_NAME and math.isfinite(msg.value) and msg.value >= 0.0:
+                return float(msg.value)
+        elif msg.get_type() == "HIGHRES_IMU":
+            break                                   # it comes before the first sample
+    return 0.0
 
 
 def is_tlog(path: str) -> bool:

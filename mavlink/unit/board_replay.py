@@ -34,7 +34,8 @@ from ahrs.sim.motion import MotionState, Still
 from ahrs.sim.world import G_M_S2, World
 from ahrs.types import Vec3
 
-from .chip_filters import _ACCEL_DENSITY_G, _GYRO_DENSITY_DPS, _MAG_NOISE_GAUSS, _odr, bandwidth_hz, tell_delay
+from .chip_filters import (_ACCEL_DENSITY_G, _GYRO_DENSITY_DPS, _MAG_NOISE_GAUSS, _odr, bandwidth_hz,
+                           board_gyro_delay_s, tell_delay)
 from .sampler import Sampler
 from .service import POLL_LEAD, POLL_RETRIES, POLL_RETRY
 
@@ -188,9 +189,10 @@ class Result:
 
 def replay_board(t_s: Iterable[float], gyro_rad_s: np.ndarray, accel_m_s2: np.ndarray, mag_gauss: np.ndarray,
                  filt: OrientationFilter, version: str = "v5", config: minimu9.BoardConfig | None = None,
-                 seed: int = 0, residual: Residual = Residual(), lead: bool = False) -> Result:
+                 seed: int = 0, residual: Residual = Residual(), lead: bool = True) -> Result:
     """Run the recording through simulated board `version` read by the real drivers; see the module.
-    `lead`: tell the filter the gyro's group delay (set_delay; not yet what the service does)."""
+    `lead`: tell the filter the gyro's group delay (set_delay), as the service does unless
+    AHRS_QF_LEAD is 0."""
     t = np.asarray(list(t_s), float)
     if len(t) < 2 or not np.all(np.diff(t) > 0):
         raise ValueError("the recording needs at least two rows with increasing time")
@@ -218,8 +220,7 @@ def replay_board(t_s: Iterable[float], gyro_rad_s: np.ndarray, accel_m_s2: np.nd
 
     board = minimu9.open_board(sim.bus, clock, version, config)
     tell_ranges(filt, config)
-    if lead:
-        tell_delay(filt, board)
+    tell_delay(filt, board_gyro_delay_s(board) if lead else 0.0)
     tap = _Tap(filt)
     sampler = Sampler(board, tap, SensorModels(), clock)
     period = sampler.period_s

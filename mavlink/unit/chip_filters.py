@@ -2,8 +2,9 @@
 
 The simulator's register models quantise and clip but do not filter; the board replay
 (board_replay.py) band-limits the truth with these figures; `tell_delay` gives a filter the gyro's
-group delay (`gyro_delay_s`) so the estimate it reports is not late by it (opt-in: `replay
---board` with `lead`; the service does not yet, as a tlog replay could not reproduce it).
+group delay (`gyro_delay_s`) so the estimate it reports is not late by it: the service does so
+unless AHRS_QF_LEAD is 0, and a tlog records the delay (`tlog.Recorder`) so a replay of it
+reproduces the unit's estimate.
 """
 from __future__ import annotations
 
@@ -49,9 +50,16 @@ def gyro_delay_s(chip: str, cfg) -> float:
     return math.sqrt(2.0) / (2.0 * math.pi * bandwidth_hz(chip, "gyro", cfg))
 
 
-def tell_delay(filt, board) -> None:
-    """Give `filt` the board's gyro delay when it takes it (`set_delay`, optional)."""
-    set_delay = getattr(filt, "set_delay", None)
+def board_gyro_delay_s(board) -> float:
+    """The gyro delay of an opened board (0 when it does not say which chip and configuration)."""
     info, config = getattr(board, "info", None), getattr(board, "config", None)
-    if set_delay is not None and info is not None and config is not None:
-        set_delay(gyro_delay_s(info.gyro[0], config.gyro))
+    if info is None or config is None:
+        return 0.0
+    return gyro_delay_s(info.gyro[0], config.gyro)
+
+
+def tell_delay(filt, delay_s: float) -> None:
+    """Give `filt` a gyro delay to make up when it takes one (`set_delay`, optional; 0 = none)."""
+    set_delay = getattr(filt, "set_delay", None)
+    if set_delay is not None:
+        set_delay(delay_s)

@@ -11,7 +11,8 @@ import logging
 from typing import Mapping
 
 from ahrs.fusion.guard import tell_ranges
-from mavlink.unit.settings import (MODEL_PARAMS, SENSOR_OF_PREFIX, build_filter, filter_name, filter_params,
+from mavlink.unit.chip_filters import tell_delay
+from mavlink.unit.settings import (MODEL_PARAMS, SENSOR_OF_PREFIX, build_filter, filter_name, filter_params, lead,
                                    sensor_models)
 from params.table import CALIBRATION_RESULTS
 
@@ -44,6 +45,7 @@ class LiveSettings:
         if names & filter_params(current):
             sampler.filter = build_filter(registry)
             tell_ranges(sampler.filter, getattr(sampler.board, "config", None))
+            tell_delay(sampler.filter, sampler.gyro_delay_s if lead(registry) else 0.0)
             self.filter_rebuilds += 1
             log.info("filter %s rebuilt (%s changed)", current, ", ".join(sorted(names)))
         elif names & CALIBRATION_RESULTS:
@@ -56,6 +58,8 @@ class LiveSettings:
                     sampler.filter.reset()
                 self.filter_restarts += 1
                 log.info("filter %s told of the new %s calibration", current, ", ".join(sorted(sensors)))
+        if "AHRS_QF_LEAD" in names:                  # only what the filter reports changes
+            tell_delay(sampler.filter, sampler.gyro_delay_s if lead(registry) else 0.0)
 
 
 def install(service) -> LiveSettings:

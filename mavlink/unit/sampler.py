@@ -45,6 +45,7 @@ class Sampler:
         self.models = models or SensorModels()
         self.latest = Latest()
         self.listeners: list = []        # called with each GyroSample/AccelSample/MagSample read
+        self.gyro_delay_s = 0.0          # the gyro chip's filter delay (compose; chip_filters)
         rates = board.rates_hz
         self.nominal_period_s = 1.0 / max(rates["gyro"], 1.0)
 

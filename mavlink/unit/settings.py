@@ -101,6 +101,11 @@ def filter_spec(source: Registry | Mapping[str, float]) -> tuple[str, dict[str, 
     return name, settings
 
 
+def lead(source: Registry | Mapping[str, float]) -> bool:
+    """AHRS_QF_LEAD: whether the filter makes up the gyro chip's filter delay."""
+    return bool(_values(source)["AHRS_QF_LEAD"])
+
+
 def build_filter(source: Registry | Mapping[str, float]):
     name, settings = filter_spec(source)
     return make_filter(name, **settings)

@@ -89,6 +89,9 @@ def test_log_layout_params_samples_outputs(recorded):
 def test_replay_of_the_log_reproduces_the_units_estimate(recorded):
     path, _ = recorded
     filt = make_filter()
+    delay_s = tlog.recorded_gyro_delay_s(path.read_bytes())
+    assert delay_s > 0.001                 # the chip's filter delay, which the unit made up (AHRS_QF_LEAD)
+    filt.set_delay(delay_s)
     mount = frames.mounting(0)
     batch, compared, worst = [], 0, 0.0
     for msg in messages(path):
@@ -116,7 +119,9 @@ def test_replay_command_accepts_the_log(recorded, tmp_path):
     # The same as replaying the CSV form of the log, and the same final attitude as the unit sent.
     text = "".join(tlog.csv_lines(path.read_bytes()))
     sink = io.StringIO()
-    n = replay(make_filter(), io.StringIO(text), sink)
+    filt = make_filter()
+    filt.set_delay(tlog.recorded_gyro_delay_s(path.read_bytes()))
+    n = replay(filt, io.StringIO(text), sink)
     assert sink.getvalue().splitlines() == rows and n == len(rows) - 1
     last_sent = [m for m in messages(path) if m.get_type() == "ATTITUDE_QUATERNION"][-1]
     w, x, y, z = map(float, rows[-1].split(",")[1:])
