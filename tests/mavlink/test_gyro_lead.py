@@ -19,7 +19,8 @@ from params.registry import Registry
 RATE_DPS = 90.0
 MOTION = Script([Rest(4.0), Turn((0, 0, 1), RATE_DPS * 6.0, 6.0)])
 # Second-order Butterworth group delay at low frequency, √2/(2π·f_c), with f_c from the datasheets:
-# L3G4200D at ODR 200 Hz, CTRL_REG1 BW = 10: 50 Hz (Table 21); LSM6DS33 gyro LPF1 at 104 Hz ≈ ODR/3.
+# L3G4200D at ODR 200 Hz, CTRL_REG1 BW = 10: 50 Hz (Table 21); LSM6DS33 gyro at 104 Hz: about ODR/3
+# (chip_filters' model of LPF1; its datasheet gives no cut-off for this ODR).
 DELAY_S = {"v1": math.sqrt(2.0) / (2.0 * math.pi * 50.0), "v5": math.sqrt(2.0) / (2.0 * math.pi * 104.0 / 3.0)}
 
 
