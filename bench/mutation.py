@@ -27,7 +27,7 @@ ROOT = Path(__file__).resolve().parents[1]
 # against these, so socket/MAVProxy tests would make a run take hours.
 MODULES: dict[str, tuple[str, list[str]]] = {
     "signing": ("mavlink/protocol/signing.py", ["tests/mavlink/test_signing.py", "tests/mavlink/test_targeting.py",
-                                                "tests/mavlink/test_mutants.py"]),
+                                                "tests/mavlink/test_signing_contract.py"]),
     "frames": ("ahrs/frames.py", ["tests/ahrs/test_frames_trim.py", "tests/ahrs/test_mounting_table.py",
                                   "tests/mavlink/test_telemetry.py"]),
     "paper": ("ahrs/fusion/paper.py", ["tests/ahrs/test_fusion.py", "tests/ahrs/test_paper_equations.py",
