@@ -37,6 +37,8 @@ MODULES: dict[str, tuple[str, list[str]]] = {
     "param_protocol": ("mavlink/protocol/param_protocol.py", ["tests/mavlink/test_param_pacing.py",
                                                               "tests/mavlink/test_mutants.py",
                                                               "tests/mavlink/test_targeting.py"]),
+    "targeting": ("mavlink/protocol/targeting.py", ["tests/mavlink/test_targeting_contract.py",
+                                                    "tests/mavlink/test_targeting.py"]),
     "store": ("params/store.py", ["tests/params/test_store.py", "tests/params/test_store_temporaries.py",
                                   "tests/params/test_store_contract.py"]),
     "registry": ("params/registry.py", ["tests/params/test_registry.py", "tests/params/test_table.py",

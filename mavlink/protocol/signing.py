@@ -71,6 +71,7 @@ import struct
 import time
 from typing import Callable
 
+from mavlink.protocol import targeting
 from params.atomic_file import fsync_directory, remove_stale_temporaries, write_atomically
 
 log = logging.getLogger(__name__)
@@ -456,7 +457,7 @@ def install(service, signing: Signing) -> None:
         if not getattr(inbound.link, "secure", False):
             return                                         # the policy drops it already
         ids = service.identity
-        if m.target_system != ids.sysid or m.target_component not in (0, ids.compid):
+        if not targeting.addressed_to_system(m, ids.sysid, ids.compid):
             return                                         # never act on a broadcast key
         key = bytes(m.secret_key)[:KEY_BYTES].ljust(KEY_BYTES, b"\0")
         # Say so before switching (reference §7.4: QGC #14250), unsigned or with the old key.

@@ -43,7 +43,7 @@ from typing import Callable, Hashable
 
 from ahrs import frames
 from ahrs.clock import Clock
-from mavlink.protocol import budget, telemetry
+from mavlink.protocol import budget, targeting, telemetry
 from mavlink.protocol.codec import Decoder, Encoder, M, Message
 from mavlink.protocol.commands import CommandRequest, Commands
 from mavlink.protocol.identity import Identity, identity_from_params
@@ -424,10 +424,8 @@ class Service:
 
     # -- receiving -----------------------------------------------------------------------------
     def addressed_to_us(self, msg: Message) -> bool:
-        """target_system ∈ {0, ours} and target_component ∈ {0, ours} (clients.md §0.6)."""
-        ts = getattr(msg, "target_system", 0)
-        tc = getattr(msg, "target_component", 0)
-        return ts in (0, self.identity.sysid) and tc in (0, self.identity.compid)
+        """For our system and component, or broadcast (mavlink/protocol/targeting.py)."""
+        return targeting.addressed_to(msg, self.identity.sysid, self.identity.compid)
 
     def receive(self, state: LinkState, peer: Hashable, data: bytes) -> None:
         """Queue `data` from `peer` and handle all of it now, with no budget (tests, tools)."""
