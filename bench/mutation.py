@@ -35,7 +35,7 @@ MODULES: dict[str, tuple[str, list[str]]] = {
     "streams": ("mavlink/protocol/streams.py", ["tests/mavlink/test_stream_scheduler.py", "tests/mavlink/test_telemetry.py",
                                                 "tests/mavlink/test_stream_rates.py"]),
     "param_protocol": ("mavlink/protocol/param_protocol.py", ["tests/mavlink/test_param_pacing.py",
-                                                              "tests/mavlink/test_mutants.py",
+                                                              "tests/mavlink/test_param_protocol_contract.py",
                                                               "tests/mavlink/test_targeting.py"]),
     "targeting": ("mavlink/protocol/targeting.py", ["tests/mavlink/test_targeting_contract.py",
                                                     "tests/mavlink/test_targeting.py"]),
