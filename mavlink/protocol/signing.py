@@ -198,7 +198,7 @@ class KeyStore:
     def save(self, record: KeyRecord) -> None:
         """Atomically replace the file (mode 0600 from creation). Raises OSError."""
         if not self.directory.exists():
-            self.directory.mkdir(parents=True, mode=0o700, exist_ok=True)
+            self.directory.mkdir(parents=True, mode=0o700, exist_ok=True)   # exist_ok: a race only
         write_atomically(self.path, render(record), 0o600)
 
     def remove(self) -> bool:
@@ -418,10 +418,6 @@ of the bound writes); the store may be None (memory
         self.counts[sig] += 1
         return sig
 
-    def verdict(self, msg, link_secure: bool) -> Verdict:
-        """Check `msg`'s frame and apply the policy."""
-        return self.judge(msg, link_secure)[0]
-
     def judge(self, msg, link_secure: bool) -> tuple[Verdict, bool]:
         """(the policy's verdict, whether the sender earns telemetry): with signing on, on a link
         not secure, only a validly signed frame earns it (issue 17: no reflector for spoofers)."""
@@ -442,32 +438,30 @@ def install(service, signing: Signing) -> None:
     service.encoder.signer = signing
 
     def admit(state, peer, msg) -> tuple[bool, bool]:
-        verdict, earns = signing.judge(msg, bool(getattr(state.link, "secure", False)))
+        verdict, earns = signing.judge(msg, bool(state.link.secure))
         if verdict is Verdict.REJECT:
             log.debug("signing: dropped %s from %s on %s", msg.get_type(), peer, state.link)
         return verdict is Verdict.ACCEPT, earns
 
     service.admit = admit
-    on_close = getattr(service, "on_close", None)
-    if on_close is not None:
-        on_close.append(signing.close)
+    service.on_close.append(signing.close)
 
     def on_setup_signing(inbound) -> None:
         m = inbound.msg
-        if not getattr(inbound.link, "secure", False):
+        if not inbound.link.secure:
             return                                         # the policy drops it already
         ids = service.identity
         if not targeting.addressed_to_system(m, ids.sysid, ids.compid):
             return                                         # never act on a broadcast key
-        key = bytes(m.secret_key)[:KEY_BYTES].ljust(KEY_BYTES, b"\0")
+        key = bytes(m.secret_key)                         # uint8_t[32]: pymavlink restores trimmed zeros
         # Say so before switching (reference §7.4: QGC #14250), unsigned or with the old key.
         if not 0 <= int(m.initial_timestamp) <= signing.horizon():
             log.error("signing: SETUP_SIGNING refused: initial timestamp %d is implausible", m.initial_timestamp)
             service.reply(inbound, M.MAVLink_statustext_message(
-                M.MAV_SEVERITY_ERROR, b"SETUP_SIGNING refused: timestamp implausible", 0, 0))
+                M.MAV_SEVERITY_ERROR, b"SETUP_SIGNING refused: timestamp implausible"))
             return
         text = ("signing disabled" if not any(key) else f"signing key {fingerprint(key)} set")
-        service.reply(inbound, M.MAVLink_statustext_message(M.MAV_SEVERITY_NOTICE, text.encode(), 0, 0))
+        service.reply(inbound, M.MAVLink_statustext_message(M.MAV_SEVERITY_NOTICE, text.encode()))
         signing.set_key(key, int(m.initial_timestamp))
 
     service.handlers["SETUP_SIGNING"] = on_setup_signing

@@ -169,8 +169,9 @@ def test_a_key_file_that_is_a_symlink_is_not_followed(tmp_path):
     real = sg.KeyStore(tmp_path / "elsewhere")
     real.save(sg.KeyRecord(KEY, 5))
     os.symlink(real.path, tmp_path / "signing.json")
-    with pytest.raises(sg.KeyFileError, match=r"signing.json: cannot open: "):
+    with pytest.raises(sg.KeyFileError) as err:
         sg.KeyStore(tmp_path).load()
+    assert str(err.value) == f"{tmp_path / 'signing.json'}: cannot open: Too many levels of symbolic links"
     s = sg.Signing(sg.KeyStore(tmp_path))
     assert s.key is None and s.on and "cannot open" in s.broken           # fails closed
 
@@ -406,8 +407,9 @@ def test_a_bound_that_cannot_be_saved_is_counted_logged_and_retried(tmp_path, ca
     with caplog.at_level(logging.ERROR, logger=LOG):
         s.set_key(KEY)
     assert s.key == KEY and s.persist_errors == 1 and s.persist_writes == 0
-    assert caplog.records[-1].getMessage().startswith(
-        f"signing: cannot save the timestamp to {tmp_path / 'file' / 'signing.json'}: ")
+    path = tmp_path / "file" / "signing.json"
+    assert caplog.records[-1].getMessage() == (
+        f"signing: cannot save the timestamp to {path}: [Errno 20] Not a directory: '{path}'")
     s.next_timestamp()                                                      # not saved: try again next frame
     assert s.persist_errors == 2
 
@@ -422,6 +424,20 @@ def test_our_timestamp_follows_the_clock_and_rises_by_one_when_it_stands_still()
     assert s.next_timestamp() == T_WALL + 200_000
     wall[0] -= 10.0                                                         # a clock stepped back
     assert s.next_timestamp() == T_WALL + 200_001
+
+
+def test_with_no_clock_and_no_history_timestamps_start_at_one():
+    """A Pi booted in 1970 with a new key and no file: ours count up from 1, and nothing is refused
+    for a restart that never happened (the replay floor is 0)."""
+    s = sg.Signing(None, wall_s=lambda: 0.0)
+    s.set_key(KEY)
+    assert [s.next_timestamp() for _ in range(3)] == [1, 2, 3]
+    assert s.check(signer.signed_frame(_set(), KEY, 1)) is sg.Sig.VALID
+
+
+def test_a_generated_key_is_32_random_bytes():
+    keys = {sg.generate_key() for _ in range(4)}
+    assert len(keys) == 4 and all(len(k) == 32 and any(k) for k in keys)
 
 
 def test_stamp_signs_with_our_key_link_id_and_timestamp():
@@ -546,6 +562,8 @@ def test_the_signature_fields_are_read_from_the_13_byte_block():
     assert sg.frame_signature_fields(_frame(3, 0x01, block + b"\0")) is None         # a byte over
     assert sg.frame_signature_fields(_frame(0, 0x01, block[:-1])) is None
     assert sg.frame_signature_fields(_frame(3, 0x00)) is None
+    for short in (b"", b"\xfd", b"\xfd\x00", b"\xfd\x00\x01"):                  # any bytes, however few
+        assert sg.frame_signature_fields(short) is None
 
 
 def test_a_signed_frame_without_a_key_to_check_it_is_bad():
@@ -585,7 +603,7 @@ def test_a_frame_up_to_the_horizon_is_believed_and_none_beyond():
     h = s.horizon()
     assert s.check(signer.signed_frame(_set(), KEY, h + 1)) is sg.Sig.FUTURE
     assert s.streams == {} and s.timestamp == T_WALL                        # changed nothing
-    assert s.check(signer.signed_frame(_set(), KEY, T_WALL + 5)) is sg.Sig.VALID
+    assert s.horizon() == h
     assert s.check(signer.signed_frame(_set(), KEY, h, link_id=3)) is sg.Sig.VALID
 
 
@@ -603,13 +621,13 @@ def test_a_newer_good_timestamp_is_adopted_and_the_bound_kept_ahead_of_it(tmp_pa
 def test_at_most_256_streams_are_remembered_the_oldest_goes():
     s = _signing()
     s.next_timestamp()
-    for i in range(sg.MAX_STREAMS):                                         # 256 streams, i ticks ahead
-        assert s.check(signer.signed_frame(_set(), KEY, T_WALL + 1 + i, link_id=i % 256, sysid=1 + i // 256)) \
-            is sg.Sig.VALID
+    for i in range(sg.MAX_STREAMS):            # 256 streams; the higher the link id, the older its frame
+        assert s.check(signer.signed_frame(_set(), KEY, T_WALL + 1000 - i, link_id=i)) is sg.Sig.VALID
     assert len(s.streams) == 256 == sg.MAX_STREAMS
-    oldest, newest = (0, 1, 190), (255, 1, 190)
+    oldest, newest = (255, 255, 190), (0, 255, 190)                        # not the key order: the age
     assert s.check(signer.signed_frame(_set(), KEY, T_WALL + 5000, sysid=99)) is sg.Sig.VALID
     assert len(s.streams) == 256 and oldest not in s.streams and newest in s.streams
+    assert (254, 255, 190) in s.streams
     assert s.check(signer.signed_frame(_set(), KEY, T_WALL + 5000, sysid=99)) is sg.Sig.REPLAY   # no eviction:
     assert len(s.streams) == 256 and newest in s.streams                                          # it is known
 
@@ -624,6 +642,10 @@ def test_every_check_is_counted_by_what_it_found():
     assert [s.check(f) for f in frames] == [sg.Sig.VALID, sg.Sig.REPLAY, sg.Sig.BAD, sg.Sig.NONE, sg.Sig.STALE,
                                             sg.Sig.FUTURE]
     assert s.counts == {sig: 1 for sig in sg.Sig}
+    assert [s.check(f) for f in frames] == [sg.Sig.REPLAY, sg.Sig.REPLAY, sg.Sig.BAD, sg.Sig.NONE, sg.Sig.STALE,
+                                            sg.Sig.FUTURE]
+    assert s.counts == {sg.Sig.VALID: 1, sg.Sig.REPLAY: 3, sg.Sig.BAD: 2, sg.Sig.NONE: 2, sg.Sig.STALE: 2,
+                        sg.Sig.FUTURE: 2}
 
 
 # -- the service side: a real service (Rig: FakeClock, in-memory link) ----------------------------------
@@ -669,13 +691,20 @@ def test_the_service_signs_everything_it_sends_with_our_key(tmp_path):
     rig.close()
 
 
-def test_the_service_handles_a_validly_signed_frame_and_drops_an_unsigned_one(tmp_path):
+def test_the_service_handles_a_validly_signed_frame_and_drops_an_unsigned_one(tmp_path, caplog):
     rig = _unit(tmp_path)
     s = rig.service.signing
-    assert _feed(rig, signer.unsigned_frame(_set(0.3))) == [] and s.rejected == 1
+    with caplog.at_level(logging.DEBUG, logger=LOG):
+        assert _feed(rig, signer.unsigned_frame(_set(0.3))) == [] and s.rejected == 1
+        assert _feed(rig, signer.unsigned_frame(_set(0.3)), peer="other") == [] and s.rejected == 2
+    assert [r.getMessage() for r in caplog.records if r.levelno == logging.DEBUG] == [
+        "signing: dropped PARAM_SET from gcs on udpin:mem:0", "signing: dropped PARAM_SET from other on udpin:mem:0"]
+    caplog.clear()
     assert rig.service.registry.get("MAG_DECL") == 0.0 and rig.link.earned == []
-    answer = _feed(rig, signer.signed_frame(_set(0.3), KEY, T_WALL + 1))
-    assert rig.service.registry.get("MAG_DECL") == pytest.approx(0.3) and s.rejected == 1
+    with caplog.at_level(logging.DEBUG, logger=LOG):
+        answer = _feed(rig, signer.signed_frame(_set(0.3), KEY, T_WALL + 1))
+    assert [r for r in caplog.records if r.levelno == logging.DEBUG] == []    # an accepted frame: no line
+    assert rig.service.registry.get("MAG_DECL") == pytest.approx(0.3) and s.rejected == 2
     assert answer and all(signer.verify(f, KEY)[0] for f in answer)
     assert rig.link.earned == ["gcs"]                                       # a good frame earns telemetry
     rig.close()
@@ -716,9 +745,12 @@ def _setup(key, target=(1, 1), ts=0):
 
 
 def _texts(frames):
+    """(severity, text) of each STATUSTEXT; each is one whole text: id 0, chunk 0 (reference §2.6)."""
     p = M.MAVLink(None)
     p.robust_parsing = True
-    return [(m.severity, m.text) for f in frames for m in (p.parse_buffer(f) or []) if m.get_type() == "STATUSTEXT"]
+    msgs = [m for f in frames for m in (p.parse_buffer(f) or []) if m.get_type() == "STATUSTEXT"]
+    assert all((m.id, m.chunk_seq) == (0, 0) for m in msgs)
+    return [(m.severity, m.text) for m in msgs]
 
 
 @pytest.mark.parametrize("target,acts", [((1, 1), True), ((1, 0), True), ((0, 0), False), ((0, 1), False),
