@@ -45,6 +45,7 @@ UNPACED_PER_TICK = 32           # UDP/TCP: PARAM_VALUEs per service tick, all do
 MAX_DOWNLOADS = 8               # list downloads at once; a new peer's replaces the oldest (issue 17)
 INDEX_BY_NAME = -1              # PARAM_REQUEST_READ param_index meaning "use param_id" (§5.1)
 PARAM_ERROR_TYPE_MISMATCH = 7   # MAV_PARAM_ERROR (§5.1); newer than pymavlink 2.4.50's constants
+PARAM_ERROR_PERMISSION_DENIED = 3   # MAV_PARAM_ERROR (§5.1), not in every pymavlink we accept
 
 # MAV_CMD_PREFLIGHT_STORAGE p1 (PREFLIGHT_STORAGE_PARAMETER_ACTION, §5.5)
 READ_PERSISTENT, WRITE_PERSISTENT, RESET_FACTORY, RESET_SENSOR, RESET_ALL = range(5)
@@ -205,7 +206,7 @@ class ParamProtocol:
             error = self.persistence.last_error
             self.registry.set(name, before)       # broadcasts the value in force again
             self._tell(f"{name} not changed: {error}", M.MAV_SEVERITY_ERROR)
-            self._error(inbound, name, index, getattr(M, "MAV_PARAM_ERROR_PERMISSION_DENIED", 3))
+            self._error(inbound, name, index, PARAM_ERROR_PERMISSION_DENIED)
             return
         if held == before:                        # no change, so no change broadcast: answer anyway
             self.service.broadcast(self.value_message(index))

@@ -104,6 +104,7 @@ def test_the_protocols_numbers_are_the_specs():
     assert pp.PARAM_FRACTION == 0.3                                              # §5.3 [AP-par]
     assert pp.INDEX_BY_NAME == -1                                                # §5.1
     assert pp.PARAM_ERROR_TYPE_MISMATCH == 7                                     # MAV_PARAM_ERROR, §5.1
+    assert pp.PARAM_ERROR_PERMISSION_DENIED == 3 == M.MAV_PARAM_ERROR_PERMISSION_DENIED
     assert (pp.READ_PERSISTENT, pp.WRITE_PERSISTENT, pp.RESET_FACTORY, pp.RESET_SENSOR, pp.RESET_ALL) == (
         M.PARAM_READ_PERSISTENT, M.PARAM_WRITE_PERSISTENT, M.PARAM_RESET_FACTORY_DEFAULT,
         M.PARAM_RESET_SENSOR_DEFAULT, M.PARAM_RESET_ALL_DEFAULT)                  # §5.5
@@ -222,12 +223,14 @@ def test_a_set_of_an_unknown_name_is_answered_with_param_error_only(tmp_path):
 
 
 @pytest.mark.parametrize("name,value,ptype,code,why", [
-    ("AHRS_CF_P1", 1.5, M.MAV_PARAM_TYPE_REAL32, M.MAV_PARAM_ERROR_VALUE_OUT_OF_RANGE, "AHRS_CF_P1=1.5 is out of range 0..1"),
+    ("AHRS_CF_P1", 1.5, M.MAV_PARAM_TYPE_REAL32, M.MAV_PARAM_ERROR_VALUE_OUT_OF_RANGE,
+     "AHRS_CF_P1=1.5 is out of range 0..1"),
     ("AHRS_CF_P1", math.nan, M.MAV_PARAM_TYPE_REAL32, 7, "AHRS_CF_P1: nan is not a finite number"),
     ("SYSID_THISMAV", 2.5, M.MAV_PARAM_TYPE_REAL32, 7, "SYSID_THISMAV: 2.5 is not an integer"),
     ("AHRS_CF_P1", 0.5, M.MAV_PARAM_TYPE_INT32, 7, "AHRS_CF_P1: send REAL32, not INT32"),
 ])
-def test_a_refused_set_keeps_the_value_broadcasts_it_and_tells_the_requester_why(tmp_path, name, value, ptype, code, why):
+def test_a_refused_set_keeps_the_value_broadcasts_it_and_tells_the_requester_why(tmp_path, name, value, ptype,
+                                                                                 code, why):
     rig = _unit(tmp_path)
     got = _feed(rig, _set(name, value, ptype))
     i = NAMES.index(name)
@@ -324,6 +327,18 @@ def test_udp_downloads_share_32_values_a_tick(peers, per_tick):
     got = _values(_sent(rig, mark))
     for k in range(peers):
         assert [i for p, _, _, i in got if p == k] == list(range(per_tick))
+    rig.close()
+
+
+def test_a_serial_download_takes_no_share_of_the_udp_ticks_and_the_udp_one_sets_the_pace():
+    rig = _unit(links=[MemLink("ttyS0", kind="serial", bytes_per_s=1152.0), MemLink("udp")])
+    _feed(rig, LIST, link=0)
+    _feed(rig, LIST, link=1)
+    proto = _proto(rig)
+    now = rig.clock.now_s()
+    assert proto.pump(now) == now                                                 # the earlier of the two dues
+    assert [v[3] for v in _values(_sent(rig, 0, link=1))] == list(range(32))      # all 32 to the UDP peer
+    assert len(_values(_sent(rig, 0, link=0))) == 2                               # the serial burst
     rig.close()
 
 

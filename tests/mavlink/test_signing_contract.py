@@ -193,6 +193,9 @@ def test_a_key_file_is_read_whole_up_to_64_KiB(tmp_path):
         store.load()
 
 
+_KEY_DOC = b'{"format": "minimu-ahrs.signing", "version": 1, "key": "%s"}'
+
+
 @pytest.mark.parametrize("doc,why", [
     (b"\xff\xfe{}", "not a complete signing key file"),
     (b'{"format": "minimu-ahrs.signing", "version": 1, "key": ', "not a complete signing key file"),
@@ -203,9 +206,9 @@ def test_a_key_file_is_read_whole_up_to_64_KiB(tmp_path):
     (b'{"format": "minimu-ahrs.signing"}', "not a minimu-ahrs.signing version 1 file"),
     (b'{"format": "minimu-ahrs.signing", "version": 1}', "the key is not 32 bytes of hex"),
     (b'{"format": "minimu-ahrs.signing", "version": 1, "key": 5}', "the key is not 32 bytes of hex"),
-    (b'{"format": "minimu-ahrs.signing", "version": 1, "key": "' + b"ab" * 31 + b'"}', "the key is not 32 bytes of hex"),
-    (b'{"format": "minimu-ahrs.signing", "version": 1, "key": "' + b"ab" * 33 + b'"}', "the key is not 32 bytes of hex"),
-    (b'{"format": "minimu-ahrs.signing", "version": 1, "key": "' + b"zz" * 32 + b'"}', "the key is not 32 bytes of hex"),
+    (_KEY_DOC % (b"ab" * 31), "the key is not 32 bytes of hex"),
+    (_KEY_DOC % (b"ab" * 33), "the key is not 32 bytes of hex"),
+    (_KEY_DOC % (b"zz" * 32), "the key is not 32 bytes of hex"),
 ])
 def test_an_unusable_key_file_says_why_and_names_the_file(doc, why):
     with pytest.raises(sg.KeyFileError) as err:
@@ -547,7 +550,8 @@ def test_closing_with_signing_off_writes_nothing(tmp_path):
 
 # -- incoming frames (§7.1 acceptance, §7.2 our own check) --------------------------------------------
 def _frame(payload_len: int, flags: int, tail: bytes = b"", magic: int = 0xFD) -> bytes:
-    return bytes([magic, payload_len, flags, 0, 9, 42, 77]) + (300).to_bytes(3, "little") + bytes(payload_len) + b"\0\0" + tail
+    header = bytes([magic, payload_len, flags, 0, 9, 42, 77]) + (300).to_bytes(3, "little")
+    return header + bytes(payload_len) + b"\0\0" + tail
 
 
 def test_the_signature_fields_are_read_from_the_13_byte_block():
