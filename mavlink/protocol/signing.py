@@ -178,12 +178,12 @@ class KeyStore:
             if not stat.S_ISREG(mode):
                 raise KeyFileError(f"{self.path}: not a regular file")
             if mode & 0o077:
-                log.warning("%s was readable by others (mode %o); made owner-only. Consider a new key.",
-                            self.path, stat.S_IMODE(mode))
                 try:
                     os.fchmod(fd, 0o600)
                 except OSError as err:
                     raise KeyFileError(f"{self.path}: cannot make it owner-only: {err}") from None
+                log.warning("%s was readable by others (mode %o); made owner-only. Consider a new key.",
+                            self.path, stat.S_IMODE(mode))
             data = b""
             while chunk := os.read(fd, 4096):
                 data += chunk

@@ -176,6 +176,22 @@ def test_a_key_file_that_is_a_symlink_is_not_followed(tmp_path):
     assert s.key is None and s.on and "cannot open" in s.broken           # fails closed
 
 
+# Real failures without privileges to drop (root may chmod and read any file of ours): procfs files
+# are regular files whose mode cannot be changed (proc_setattr refuses it) or whose reads fail.
+def test_a_key_file_that_cannot_be_made_owner_only_fails_closed(caplog):
+    with caplog.at_level(logging.WARNING, logger=LOG):
+        with pytest.raises(sg.KeyFileError) as err:
+            sg.KeyStore("/proc/self", "stat").load()                        # mode 0444
+    assert str(err.value) == "/proc/self/stat: cannot make it owner-only: [Errno 1] Operation not permitted"
+    assert caplog.records == []                                             # never "made owner-only"
+
+
+def test_a_key_file_that_cannot_be_read_fails_closed():
+    with pytest.raises(sg.KeyFileError) as err:
+        sg.KeyStore("/proc/self", "mem").load()                             # mode 0600; reading at 0: EIO
+    assert str(err.value) == "/proc/self/mem: cannot read: Input/output error"
+
+
 def test_a_key_file_that_is_a_directory_is_not_a_regular_file(tmp_path):
     (tmp_path / "signing.json").mkdir()
     with pytest.raises(sg.KeyFileError, match=r"signing.json: not a regular file$"):
