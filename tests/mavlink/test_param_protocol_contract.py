@@ -8,6 +8,7 @@ real parameter file on disk where storage matters. No sockets, no waiting."""
 from __future__ import annotations
 
 import json
+import logging
 import math
 import shutil
 
@@ -187,9 +188,11 @@ def test_refusal_texts_are_rate_limited_but_every_request_is_answered():
 
 
 # -- write (§5.3 "Write": validate, store, broadcast the value now held, on success and on reject) ----
-def test_an_accepted_set_is_stored_and_broadcast_once(tmp_path):
+def test_an_accepted_set_is_stored_and_broadcast_once(tmp_path, caplog):
     rig = _unit(tmp_path)
-    got = _feed(rig, _set("MAG_DECL", 0.2))
+    with caplog.at_level(logging.WARNING):
+        got = _feed(rig, _set("MAG_DECL", 0.2))
+    assert caplog.records == []                                                   # ran to its end, quietly
     assert _values(got) == [(None, "MAG_DECL", f32(0.2), NAMES.index("MAG_DECL"))]
     assert _of(got, "PARAM_ERROR") == [] and _stored(tmp_path) == {"MAG_DECL": 0.2}
     assert _texts(rig) == []
@@ -286,6 +289,16 @@ def test_a_set_that_changes_nothing_while_storage_fails_says_so(tmp_path):
 
 
 # -- change notification (§5.3) ---------------------------------------------------------------------
+def test_a_change_from_elsewhere_is_broadcast_even_while_storage_fails(tmp_path):
+    """Not a PARAM_SET (a calibration result): kept in memory, and every ground station is told."""
+    rig = _unit(tmp_path)
+    _break_storage(tmp_path)
+    mark = len(rig.link.sent)
+    rig.service.registry.set("COMPASS_OFS_X", 12.0)
+    assert _values(_sent(rig, mark)) == [(None, "COMPASS_OFS_X", 12.0, NAMES.index("COMPASS_OFS_X"))]
+    rig.close()
+
+
 def test_every_change_from_anywhere_is_broadcast_with_its_index():
     rig = _unit()
     mark = len(rig.link.sent)
@@ -330,15 +343,32 @@ def test_udp_downloads_share_32_values_a_tick(peers, per_tick):
     rig.close()
 
 
-def test_a_serial_download_takes_no_share_of_the_udp_ticks_and_the_udp_one_sets_the_pace():
+@pytest.mark.parametrize("order", [(0, 1), (1, 0)])
+def test_a_serial_download_takes_no_share_of_the_udp_ticks_and_the_udp_one_sets_the_pace(order):
     rig = _unit(links=[MemLink("ttyS0", kind="serial", bytes_per_s=1152.0), MemLink("udp")])
-    _feed(rig, LIST, link=0)
-    _feed(rig, LIST, link=1)
+    for link in order:
+        _feed(rig, LIST, link=link)
     proto = _proto(rig)
     now = rig.clock.now_s()
     assert proto.pump(now) == now                                                 # the earlier of the two dues
     assert [v[3] for v in _values(_sent(rig, 0, link=1))] == list(range(32))      # all 32 to the UDP peer
     assert len(_values(_sent(rig, 0, link=0))) == 2                               # the serial burst
+    rig.close()
+
+
+def test_a_finished_download_never_holds_up_the_others():
+    rig = _unit()
+    proto = _proto(rig)
+    now = rig.clock.now_s()
+    _feed(rig, LIST, peer="a")
+    proto.pump(now)
+    proto.pump(now)                                                               # a: all sent
+    assert not proto.downloads[next(iter(proto.downloads))].pending
+    _feed(rig, LIST, peer="b")
+    mark = len(rig.link.sent)
+    assert proto.pump(now) == now                                                 # a is forgotten, b served
+    assert [(p, i) for p, _, _, i in _values(_sent(rig, mark))] == [("b", i) for i in range(32)]
+    assert [d.peer for d in proto.downloads.values()] == ["b"]
     rig.close()
 
 
@@ -399,6 +429,19 @@ def test_a_serial_download_starts_with_a_burst_then_sends_each_value_when_its_by
     assert n == 1 and due2 == pytest.approx(due + 37 / rate, abs=1e-9)
     n, _ = _pump_count(rig, proto, due2 + 10.0)                                   # a long pause: no more
     assert n == 2                                                                 # than a burst at once
+    rig.close()
+
+
+def test_the_next_value_is_due_when_its_last_bytes_have_accrued_however_few():
+    """Tokens 36.5 B after a send: 0.5 B more is due in 0.5 / 1,728 s, not a whole byte's time."""
+    rig, proto = _serial_unit(5760.0)
+    rate = 0.3 * 5760.0
+    t = rig.clock.now_s()
+    _feed(rig, LIST)
+    assert _pump_count(rig, proto, t)[0] == 2                                     # 12.4 B left
+    t2 = t + (73.5 - 12.4) / rate                                                 # 73.5 B: one goes, 36.5 stay
+    n, due = _pump_count(rig, proto, t2)
+    assert n == 1 and due == pytest.approx(t2 + 0.5 / rate, abs=1e-7)
     rig.close()
 
 
