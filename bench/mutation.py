@@ -5,6 +5,7 @@ in a throw-away copy of the repository (nothing is written here), niced: the mac
     nice -n 10 python bench/mutation.py                  # every module below (tens of minutes)
     nice -n 10 python bench/mutation.py signing frames   # some of them (by key)
     nice -n 10 python bench/mutation.py --listed         # the issue's 15 hand-made mutants
+    nice -n 10 python bench/mutation.py quaternion --only QuaternionFilter._dt   # some functions only
     python bench/mutation.py --list
 
 Prints, per module: mutants, killed, survived, no tests, timeouts, the kill rate
@@ -15,6 +16,7 @@ copy prints the diff). Results are in MUTATION.md next to this script.
 from __future__ import annotations
 
 import argparse
+import fnmatch
 import os
 import shutil
 import subprocess
@@ -65,7 +67,16 @@ MODULES: dict[str, tuple[str, list[str]]] = {
     "lis3mdl": ("ahrs/drivers/lis3mdl.py", ["tests/ahrs/test_drivers.py"] + DRIVER_TESTS),
     "l3g": ("ahrs/drivers/l3g.py", ["tests/ahrs/test_drivers.py"] + DRIVER_TESTS),
     "lsm303d": ("ahrs/drivers/lsm303d.py", ["tests/ahrs/test_drivers.py"] + DRIVER_TESTS),
+    # the default filter (629 lines: a whole-file run takes over an hour at one child); run it with
+    # --only on the paths in question, e.g. the robustness paths (MUTATION.md)
+    "quaternion": ("ahrs/fusion/quaternion.py", ["tests/ahrs/test_fusion.py", "tests/ahrs/test_fusion_poisoning.py",
+                                                 "tests/ahrs/test_fusion_recalibration.py",
+                                                 "tests/ahrs/test_quaternion_robustness_contract.py"]),
 }
+
+# mutmut 3 names a mutant <dotted module>.x_<function>__mutmut_<n>, or for a method
+# <dotted module>.xǁ<Class>ǁ<method>__mutmut_<n>
+SEP = "\u01c1"
 
 
 # The issue's hand-made mutants (issue 14 part 4): (name, file, original, mutated, tests to run).
@@ -176,25 +187,44 @@ pytest_add_cli_args_test_selection = {tests!r}
 """.replace("'", '"'))
 
 
-def results(copy: Path) -> dict[str, list[str]]:
+def mutant_globs(module: str, only: list[str]) -> list[str]:
+    """`--only` values as mutmut name globs: `Class.method` or `function` (globs allowed) of the
+    module, or a mutmut name glob as it is (anything with `__mutmut_` or the class separator)."""
+    dotted = module.removesuffix(".py").replace("/", ".")
+    out = []
+    for o in only:
+        if "__mutmut_" in o or SEP in o:
+            out.append(o)
+        elif "." in o:
+            cls, meth = o.split(".", 1)
+            out.append(f"{dotted}.x{SEP}{cls}{SEP}{meth}__mutmut_*")
+        else:
+            out.append(f"{dotted}.x_{o}__mutmut_*")
+    return out
+
+
+def results(copy: Path, globs: list[str] | None = None) -> dict[str, list[str]]:
     out = subprocess.run(["mutmut", "results", "--all", "true"], cwd=copy, capture_output=True, text=True).stdout
     by: dict[str, list[str]] = {}
     for line in out.splitlines():
         if ":" in line:
             name, status = line.strip().rsplit(": ", 1)
+            if globs and not any(fnmatch.fnmatchcase(name, g) for g in globs):
+                continue
             by.setdefault(status, []).append(name)
     return by
 
 
-def run(key: str, workdir: Path, children: int) -> dict[str, list[str]]:
+def run(key: str, workdir: Path, children: int, only: list[str] | None = None) -> dict[str, list[str]]:
     module, tests = MODULES[key]
     copy = workdir / key
     shutil.rmtree(copy, ignore_errors=True)
     copy_repo(copy)
     configure(copy, module, tests)
-    subprocess.run(["mutmut", "run", "--max-children", str(children)], cwd=copy, stdout=subprocess.DEVNULL,
+    globs = mutant_globs(module, only) if only else []
+    subprocess.run(["mutmut", "run", "--max-children", str(children), *globs], cwd=copy, stdout=subprocess.DEVNULL,
                    stderr=subprocess.DEVNULL, env=dict(os.environ, MAVLINK20="1"))
-    return results(copy)
+    return results(copy, globs)
 
 
 def main() -> int:
@@ -204,6 +234,9 @@ def main() -> int:
     ap.add_argument("--listed", action="store_true", help="the issue's hand-made mutants instead of mutmut's")
     ap.add_argument("--workdir", default=None, help="where the copies go (default: a temporary directory)")
     ap.add_argument("--children", type=int, default=1, help="parallel mutants (default 1: a shared machine)")
+    ap.add_argument("--only", action="append", default=[], metavar="GLOB",
+                    help="only these functions' mutants: Class.method or function of the module (globs allowed), "
+                         "or a mutmut mutant-name glob; repeatable")
     args = ap.parse_args()
     if args.list:
         for k, (m, t) in MODULES.items():
@@ -218,7 +251,7 @@ def main() -> int:
     print("| module | mutants | killed | survived | no tests | timeout | kill rate | of all |\n|---|---|---|---|---|---|---|---|")
     survivors = {}
     for key in args.keys or list(MODULES):
-        by = run(key, workdir, args.children)
+        by = run(key, workdir, args.children, args.only)
         n = sum(len(v) for v in by.values())
         killed, surv, none = len(by.get("killed", [])), len(by.get("survived", [])), len(by.get("no tests", []))
         tout = len(by.get("timeout", []))
