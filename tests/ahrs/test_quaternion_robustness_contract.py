@@ -237,6 +237,26 @@ def test_a_field_is_disturbed_when_its_norm_or_dip_departs_from_the_reference(fi
     assert b.step(mag=field).mag_disturbed is disturbed
 
 
+SMALL = tuple(0.1 * c for c in FIELD)                    # 0.5: an earth field in gauss (norm < 1)
+
+
+def _dip_field(norm: float, dip_rad: float) -> tuple:
+    return (norm * math.cos(dip_rad), 0.0, norm * math.sin(dip_rad))
+
+
+@pytest.mark.parametrize("spike, low_passed", [
+    (tuple(1.8 * c for c in SMALL), True),                   # norm 80 % off alone; 40 % low-passed
+    (_dip_field(0.5, math.asin(0.8) - math.radians(15.0)), True),   # dip 15° off alone; 7.5° low-passed
+    (tuple(2.2 * c for c in SMALL), False),                  # 120 % off: 60 % even low-passed
+])
+def test_the_current_norm_and_dip_are_low_passed_at_mag_current_tau(spike, low_passed):
+    # gain 1 − exp(−DT/tau) = 1/2 per sample; a field in gauss (norm 0.5) as the chips give it
+    b = Board(**dict(MAG, mag_new_min_rate_rad_s=0.0, mag_current_tau_s=DT / math.log(2.0)))
+    b.until(8.0, mag=SMALL)
+    assert not b.f.mag_disturbed                             # a reference below 1 is a reference
+    assert b.step(mag=spike).mag_disturbed is not low_passed
+
+
 def test_a_disturbed_field_is_ignored_for_mag_reject_max_then_weighed_down():
     b = _learned(mag_new_s=100.0)
     b.until(12.0)                                            # the reject time has run down to 0
@@ -359,6 +379,8 @@ def test_a_new_gyro_calibration_forgets_the_bias_and_its_pending_block():
     b.f.recalibrated(["gyro"])
     assert b.f.bias_rad_s == ZERO
     b.until(4.5, gyro=ZERO)                                  # block 2 (G1) was pending: dropped
+    assert b.f.bias_rad_s == ZERO
+    b.until(5.5, gyro=ZERO)                                  # the block after it starts empty
     assert b.f.bias_rad_s == ZERO
 
 
