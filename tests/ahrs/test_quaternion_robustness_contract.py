@@ -194,7 +194,7 @@ def test_the_first_reference_is_learned_after_mag_new_first_of_rest():
     b = Board(**MAG)
     assert b.until(6.375).mag_disturbed
     assert not b.f.estimate().mag_ignored                   # no reference yet: nothing to ignore against
-    assert not b.step().mag_disturbed                        # t = 6.5 = 1.625 + 5 − DT
+    assert b.step().mag_disturbed is False                   # t = 6.5 = 1.625 + 5 − DT
     assert b.f.estimate().mag_ignored is False
 
 
@@ -212,7 +212,26 @@ def test_a_consistent_field_while_turning_becomes_the_first_reference():
     b = Board(**dict(MAG, mag_new_min_rate_rad_s=0.0))       # any rate counts (0 >= 0)
     # the candidate is set at the second sample (DT), counted from the third: 5 s at 5.125
     assert b.until(5.0).mag_disturbed
-    assert not b.step().mag_disturbed
+    assert b.step().mag_disturbed is False
+
+
+@pytest.mark.parametrize("axis", [0, 1, 2])
+@pytest.mark.parametrize("rate, counts", [(0.25, True), (-0.25, True), (0.2499, False)])
+def test_a_new_field_counts_while_the_low_passed_rate_reaches_mag_new_min_rate(axis, rate, counts):
+    # the detector's low-pass holds the first gyro sample (a turn, as far as it can tell); no rest
+    b = Board(**dict(MAG, rest_tau_s=HOLD, mag_new_min_rate_rad_s=0.25))
+    b.step(gyro=tuple(rate if i == axis else 0.0 for i in range(3)))
+    assert b.until(5.0).mag_disturbed
+    assert b.step().mag_disturbed is not counts              # 5 s from the third sample
+    assert b.until(30.0).mag_disturbed is not counts
+
+
+def test_after_the_first_reference_a_new_field_needs_mag_new_not_mag_new_first():
+    b = _learned(mag_new_s=10.0)                             # > mag_new_first_s = 5
+    b.until(12.0)
+    t_new = b.t_s + DT
+    assert b.until(t_new + 10.0 - DT, mag=FIELD_X2).mag_disturbed
+    assert b.step(mag=FIELD_X2).mag_disturbed is False
 
 
 def _learned(**kw) -> Board:
@@ -297,7 +316,7 @@ def test_a_new_consistent_field_is_accepted_after_mag_new_of_rotation():
     # the candidate restarts at the first new sample, counts from the next one: 2 s after it
     t_new = b.t_s + DT
     assert b.until(t_new + 2.0 - DT, mag=FIELD_X2).mag_disturbed
-    assert not b.step(mag=FIELD_X2).mag_disturbed
+    assert b.step(mag=FIELD_X2).mag_disturbed is False
     assert not b.step(mag=FIELD_X2).mag_disturbed            # it is the reference now
     assert b.step(mag=FIELD).mag_disturbed                   # and the old field departs from it
 
@@ -330,6 +349,16 @@ def test_a_reference_follows_slow_changes_at_mag_ref_tau():
         b.step(mag=field)
         assert not f.mag_disturbed
     assert math.hypot(*field) > 2.0 * 5.0
+
+
+def test_a_reference_follows_slow_dip_changes_at_mag_ref_tau():
+    b = _learned(mag_ref_tau_s=DT, mag_new_s=100.0)
+    b.until(12.0)
+    dip = math.asin(0.8)
+    for _ in range(12):                                      # −4° per sample: 48° in all, never 10° from the reference
+        dip -= math.radians(4.0)
+        b.step(mag=_dip_field(5.0, dip))
+        assert not b.f.mag_disturbed
 
 
 def test_without_rejection_every_field_is_used():
