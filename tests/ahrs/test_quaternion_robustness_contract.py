@@ -351,6 +351,22 @@ def test_a_reference_follows_slow_changes_at_mag_ref_tau():
     assert math.hypot(*field) > 2.0 * 5.0
 
 
+@pytest.mark.parametrize("drift", ["norm", "dip"])
+def test_a_drifting_new_field_is_followed_by_its_candidate_and_accepted(drift):
+    b = _learned(mag_ref_tau_s=DT, mag_new_s=1.0)            # the candidate's gain 1 − exp(−1) too
+    b.until(12.0)
+    t_new = b.t_s + DT
+    norm, dip = 10.0, math.asin(0.8)                         # 2×: disturbed
+    for _ in range(round(1.0 / DT)):                         # +3 % or −1.5° per sample
+        if drift == "norm":
+            norm *= 1.03
+        else:
+            dip -= math.radians(1.5)
+        assert b.step(mag=_dip_field(norm, dip)).mag_disturbed
+    assert b.t_s == t_new + 1.0 - DT
+    assert b.step(mag=_dip_field(norm, dip)).mag_disturbed is False
+
+
 def test_a_reference_follows_slow_dip_changes_at_mag_ref_tau():
     b = _learned(mag_ref_tau_s=DT, mag_new_s=100.0)
     b.until(12.0)
