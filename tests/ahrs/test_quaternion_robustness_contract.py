@@ -157,6 +157,13 @@ def test_a_rest_block_reaches_the_bias_only_after_the_next_block():
     assert b.step(gyro=G1).bias_rad_s == pytest.approx(G1, abs=1e-12)      # t = 3.5
 
 
+def test_a_rest_block_is_the_mean_of_the_low_passed_gyro_over_its_time():
+    b = Board(rest_tau_s=FOLLOW, rest_min_s=1.5, rest_commit_s=0.5, tau_bias_s=0.0)
+    # rest from 1.625: blocks 1.625..2.0 and 2.125..2.5 (0.5 s each: sum / 0.5, not × 0.5)
+    assert b.until(2.375, gyro=G1).bias_rad_s == ZERO
+    assert b.step(gyro=G1).bias_rad_s == pytest.approx(G1, abs=1e-12)
+
+
 @pytest.mark.parametrize("tau_s, expect", [(10.0, "mean"), (0.0, "mean"), (2.0, "mean"), (1.0, "last")])
 def test_the_rest_bias_is_a_growing_mean_then_capped_at_rest_bias_tau(tau_s, expect):
     b = _rest_board(rest_bias_tau_s=tau_s)
@@ -475,8 +482,27 @@ def test_the_magnetometer_waits_for_the_first_accel_sample():
     f.update(0.0, None, None, FIELD_EAST)
     f.update(0.125, None, None, FIELD_EAST)
     assert f.q_ned_sensor() == (1.0, 0.0, 0.0, 0.0)
+    assert f.estimate().t_s == 0.125                         # the samples were taken, just not used
     f.update(0.25, None, G_UP, FIELD_EAST)
     assert yaw_rad(f) == pytest.approx(-0.5 * math.pi)
+    f.update(0.375, None, None, FIELD)                       # a magnetometer-only sample is used
+    assert yaw_rad(f) == pytest.approx(-0.25 * math.pi)      # the start-up mean of the two headings
+
+
+def test_each_sensor_restarts_its_dt_at_its_own_resync_only():
+    from ahrs.fusion.guard import RESYNC_SAMPLES
+    f = QuaternionFilter(QuaternionSettings(tau_bias_s=0.0, max_dt_s=2 * DT))
+    w = (0.0, 0.0, 0.1)                                      # about down: the accelerometer sees no tilt
+    for k in range(161):                                     # to t = 20
+        f.update(k * DT, w, G_UP, None)
+    yaw0 = yaw_rad(f)
+    n = 2 * RESYNC_SAMPLES + 20
+    for k in range(n):                                       # the clock jumped back to 0; accel every 2nd
+        f.update(k * DT, w, G_UP if k % 2 == 0 else None, None)
+    # gyro: k < 49 out of order, k = 49 resynced (no dt), then one DT each; the accelerometer's own
+    # resync (k = 98) leaves the gyro's dt alone
+    turned = (n - RESYNC_SAMPLES) * 0.1 * DT
+    assert yaw_rad(f) - yaw0 == pytest.approx(turned, abs=1e-6)
 
 
 def test_a_clock_jump_back_restarts_each_sensors_dt_there():
