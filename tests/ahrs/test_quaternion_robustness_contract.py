@@ -399,7 +399,7 @@ def test_a_new_compass_calibration_is_trusted_until_the_next_rest_then_is_the_re
     b.until(12.0)
     b.step(gyro=(0.0, 0.0, 0.1))                             # moving (not at rest)
     b.f.recalibrated(["mag"])
-    assert not b.f.mag_disturbed
+    assert b.f.mag_disturbed is False
     b.step(mag=(0.0, 6.0, 8.0), gyro=(0.0, 0.0, 0.1))        # new units: 2× and east, moving
     assert not b.f.mag_disturbed and not b.f.estimate().mag_ignored
     # the heading restarts from its start-up average: the first sample sets it
@@ -413,13 +413,27 @@ def test_a_new_compass_calibration_is_trusted_until_the_next_rest_then_is_the_re
     assert b.f.estimate().mag_ignored
 
 
+def test_after_a_new_compass_calibration_a_disturbance_gets_the_whole_reject_time():
+    b = _learned()
+    b.until(12.0)
+    b.step(20, mag=FIELD_X1_5)                               # rejected past the time-out
+    b.f.recalibrated(["mag"])
+    b.step(mag=FIELD_X2, gyro=(0.0, 0.0, 0.1))               # moving: trusted, no reference yet
+    while not b.step(mag=FIELD_X2).at_rest:                  # the reference is taken as rest starts
+        pass
+    ignored = 0
+    while b.step(mag=FIELD).estimate().mag_ignored:          # half the new reference: disturbed
+        ignored += 1
+    assert ignored == 9                                      # 0, 1/8, …, 1.0 s: mag_reject_max_s
+
+
 def test_a_new_compass_calibration_forgets_the_disturbance_state():
     b = _learned(mag_new_s=100.0)
     b.until(12.0)
     b.step(20, mag=FIELD_X1_5)                               # rejected past the time-out
     assert b.f.mag_disturbed
     b.f.recalibrated({"mag"})
-    assert not b.f.mag_disturbed and not b.f.estimate().mag_ignored
+    assert b.f.mag_disturbed is False and not b.f.estimate().mag_ignored
     b.step(mag=FIELD_X1_5)
     assert not b.f.mag_disturbed
 
@@ -430,10 +444,12 @@ def test_a_new_gyro_calibration_forgets_the_bias_and_its_pending_block():
     assert b.f.bias_rad_s == pytest.approx(G1, abs=1e-12)
     b.f.recalibrated(["gyro"])
     assert b.f.bias_rad_s == ZERO
-    b.until(4.5, gyro=ZERO)                                  # block 2 (G1) was pending: dropped
+    b.until(4.5, gyro=G2)                                    # block 2 (G1) was pending: dropped
     assert b.f.bias_rad_s == ZERO
-    b.until(5.5, gyro=ZERO)                                  # the block after it starts empty
-    assert b.f.bias_rad_s == ZERO
+    b.until(5.375, gyro=G2)                                  # the block after it starts empty: a full
+    assert b.f.bias_rad_s == ZERO                            # block 3.625..4.5, used at 5.5
+    b.step(gyro=G2)
+    assert all(b_i * g_i > 0 for b_i, g_i in zip(b.f.bias_rad_s, G2))
 
 
 def test_a_new_accel_calibration_restarts_the_accel_low_pass():
