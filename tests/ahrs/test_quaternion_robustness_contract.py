@@ -486,6 +486,16 @@ def test_the_estimate_time_is_the_latest_sample_time_from_the_first_one():
     assert f.estimate().t_s == -2.5
 
 
+def test_the_estimate_time_never_goes_back_for_an_older_sample_of_another_sensor():
+    f = QuaternionFilter()
+    f.update(1.0, ZERO, G_UP, None)
+    f.update(1.5, ZERO, None, None)
+    f.update(1.25, None, G_UP, None)                         # the accelerometer's own times still rise
+    assert f.estimate().t_s == 1.5
+    f.update(1.625, ZERO, None, None)
+    assert f.estimate().t_s == 1.625
+
+
 def test_samples_all_dropped_by_the_guard_change_nothing():
     f = QuaternionFilter()
     f.update(1.0, ZERO, G_UP, FIELD)
@@ -548,3 +558,18 @@ def test_a_clock_jump_back_gives_the_accel_low_pass_no_dt_at_the_resync():
     for k in range(RESYNC_SAMPLES):
         f.update(k * DT, None, G_UP, None)
     assert f._acc_n == n0                                    # the resync sample is not averaged in
+
+
+def test_a_rejected_field_stays_rejected_across_another_sensors_resync():
+    from ahrs.fusion.guard import RESYNC_SAMPLES
+    b = _learned(mag_new_s=1000.0, mag_reject_max_s=1000.0)
+    b.until(20.0)
+    f = b.f
+    far = (0.0, 6.0, 8.0)                                    # 2× and east: disturbed
+    for k in range(RESYNC_SAMPLES + 1):                      # the clock jumped back; magnetometer resyncs at 49
+        f.update(k * DT, ZERO if k % 2 == 0 else None, G_UP, far)
+    yaw0 = yaw_rad(f)
+    assert f.estimate().mag_ignored
+    for k in range(RESYNC_SAMPLES + 1, 2 * RESYNC_SAMPLES + 20):   # the gyro's own resync at k = 98
+        f.update(k * DT, ZERO if k % 2 == 0 else None, G_UP, far)
+        assert yaw_rad(f) == yaw0 and f.estimate().mag_ignored
