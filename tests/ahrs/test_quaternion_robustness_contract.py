@@ -449,7 +449,8 @@ def test_a_new_gyro_calibration_forgets_the_bias_and_its_pending_block():
     b.until(5.375, gyro=G2)                                  # the block after it starts empty: a full
     assert b.f.bias_rad_s == ZERO                            # block 3.625..4.5, used at 5.5
     b.step(gyro=G2)
-    assert all(b_i * g_i > 0 for b_i, g_i in zip(b.f.bias_rad_s, G2))
+    ratios = [b_i / g_i for b_i, g_i in zip(b.f.bias_rad_s, G2)]   # from the new data only: along G2
+    assert ratios[0] > 0 and ratios == pytest.approx([ratios[0]] * 3, rel=1e-9)
 
 
 def test_a_new_accel_calibration_restarts_the_accel_low_pass():
