@@ -11,6 +11,9 @@ uniformly in ±3 % from `seed` (the same seed, the same board); `rate_errors={"g
 the chip doing that role (it wins over the draw; one chip doing two roles takes the first given).
 Read or change them at any time with `sim.rate_error(role)` / `sim.set_rate_error(role, e)`;
 `sim.true_odr_hz(role)` is the rate its samples come at now.
+
+`i2c_hz=400e3` (with a FakeClock) makes every bus transaction take its time on the wire
+(ahrs.sim.bus), so samples can arrive in the middle of a driver's read, as on a real bus.
 """
 from __future__ import annotations
 
@@ -54,7 +57,7 @@ class SimBoard:
 
     def __init__(self, clock: Clock, motion: Motion | None = None, errors: ErrorModel | None = None,
                  seed: int = 0, version: str = "v1", rate_errors: Mapping[str, float] | None = None,
-                 rate_tolerance: float = 0.0):
+                 rate_tolerance: float = 0.0, i2c_hz: float = 0.0):
         if version not in LAYOUTS:
             raise ValueError(f"unknown simulated board {version!r}; choose one of {', '.join(VERSIONS)}")
         self.clock = clock
@@ -70,7 +73,7 @@ class SimBoard:
             roles.append(chip)
         self.gyro, self.accel, self.mag = roles
         self._draw_rate_errors(seed, dict(rate_errors or {}), rate_tolerance)
-        self.bus = SimI2CBus(dict(self.chips), name=f"sim:{version}")
+        self.bus = SimI2CBus(dict(self.chips), name=f"sim:{version}", clock=clock, bit_rate_hz=i2c_hz)
         self._operator: Operator | None = None
 
     def chip(self, role: str) -> SimChip:

@@ -15,12 +15,13 @@ from mavlink.unit.compose import build_unit
 from params.registry import Registry
 
 
+@pytest.mark.parametrize("i2c_hz", [0.0, 100e3])          # 100 kHz: samples arrive during reads
 @pytest.mark.parametrize("version, error", [("v1", 0.03), ("v3", 0.0), ("v5", -0.03), ("v6", 0.03)])
-def test_the_unit_follows_the_chips_true_rate_and_loses_no_gyro_sample(version, error):
+def test_the_unit_follows_the_chips_true_rate_and_loses_no_gyro_sample(version, error, i2c_hz):
     rng = random.Random(3)
     clock = FakeClock(50.0)
     sim = SimBoard(clock, errors=ErrorModel.noise_only(), version=version, rate_errors={"gyro": error},
-                   rate_tolerance=0.03, seed=2)
+                   rate_tolerance=0.03, seed=2, i2c_hz=i2c_hz)
     service = build_unit(open_board(sim.bus, clock), clock, [], Registry())
     end = clock.now_s() + 6.0
     while clock.now_s() < end:
