@@ -193,6 +193,12 @@ TABLE: tuple[ParamSpec, ...] = (
             ParamSpec("AHRS_QF_LEAD", I, 1, 0, 1, "", "quaternion filter: 1 report the orientation carried "
                       "forward over the gyro chip's filter delay (its group delay at the configured rate "
                       "and bandwidth), so turns are not reported late; 0 as filtered")),
+    # -- the residual hard iron learned on line (issue 18; ahrs/fusion/hard_iron.py) -------------------- 53
+    *_group("filter",
+            ParamSpec("AHRS_QF_HI_LEARN", I, 0, 0, 1, "", "quaternion filter: 1 learn the hard iron the "
+                      "calibration left, on line (only along directions the turns covered, bounded, never "
+                      "from a disturbed field; SENSOR_OFFSETS reports it); 0 off (a field gradient in the "
+                      "room can pass for one)")),
 )
 
 BY_NAME: dict[str, ParamSpec] = {spec.name: spec for spec in TABLE}

@@ -53,6 +53,13 @@ def raw_imu(time_usec: int, accel_raw: Int3, gyro_raw: Int3, mag_raw: Int3, temp
                                      temperature_cdeg(temperature_c))
 
 
+def sensor_offsets(mag_ofs_mgauss: Vec3, mag_declination_rad: float, gyro_cal_rad_s: Vec3, accel_cal_m_s2: Vec3):
+    """SENSOR_OFFSETS (ardupilotmega #150): the offsets in use, sensor frame; no barometer."""
+    x, y, z = (sat_int16(v) for v in mag_ofs_mgauss)
+    return M.MAVLink_sensor_offsets_message(x, y, z, float(mag_declination_rad), 0, 0, *map(float, gyro_cal_rad_s),
+                                            *map(float, accel_cal_m_s2))
+
+
 def heading_deg(q_ned_body: Quat) -> int:
     """VFR_HUD heading [XC]: int16 degrees 0..359 clockwise from north (true north when the
     attitude has MAG_DECL applied). QGC's HUD compass uses the ATTITUDE yaw, MP the VFR_HUD."""

@@ -11,7 +11,7 @@ from ahrs.clock import Clock
 from ahrs.fusion.guard import tell_ranges
 from mavlink.protocol import connect, ftp, param_protocol, signing, stream_control
 from mavlink.protocol.links import Link
-from mavlink.unit import live, sensor_faults, settings
+from mavlink.unit import live, offsets, sensor_faults, settings
 from mavlink.unit.chip_filters import board_gyro_delay_s, tell_delay
 from mavlink.unit.calibration import CalSettings, install as install_calibration
 from mavlink.unit.sampler import Sampler
@@ -46,6 +46,7 @@ def build_unit(board, clock: Clock, links: list[Link], registry: Registry | None
     ftp.install(service)
     connect.install(service)
     stream_control.install(service)
+    offsets.install(service)              # SENSOR_OFFSETS on request
     service.calibrator = install_calibration(service, options.calibration)   # .prompt_listeners: the seam
     sensor_faults.install(service)        # read back-off and flaky/saturated/stuck health checks
     # MAVLink 2 signing: the key file lives beside the parameters (no state dir: signing off)
