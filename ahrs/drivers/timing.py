@@ -33,6 +33,12 @@ MAX_ERROR = 0.15             # the estimate stays within ±15 % of nominal (osci
 NARROW = 0.3                 # a data-ready bracket at most this many periods wide pins a sample
 MAX_GAP_PERIODS = 6          # narrow brackets further apart than this start a new segment ...
 MAX_GAP_MEASURED = 200       # ... or this, once the slope is measured (to ~0.1 %)
+MIN_STEP_S = 1e-6            # a stamp that would not follow the previous one is put this far after it
+
+
+def _after(prev_s: float | None, stamp_s: float, t_read_s: float) -> float:
+    """`stamp_s`, or just after `prev_s` when it would not follow it (never after the read)."""
+    return stamp_s if prev_s is None or stamp_s > prev_s else min(t_read_s, prev_s + MIN_STEP_S)
 
 
 class SampleClock:
@@ -104,9 +110,7 @@ class SampleClock:
         # drops as out of order; the step goes to the next sample instead (Σdt is kept)
         prev = self._last_stamp_s
         for i, s in enumerate(stamps):
-            if prev is not None and s <= prev:
-                stamps[i] = s = min(t_read_s, prev + 1e-6)
-            prev = s
+            stamps[i] = prev = _after(prev, s, t_read_s)
         self._last_stamp_s = stamps[-1]
         return stamps
 
@@ -141,8 +145,7 @@ class SampleClock:
         else:                                          # a wide bracket: place it on the line
             stamp, made = self._on_line(opened, t_read_s)
             self._k += made
-        if self._last_stamp_s is not None and stamp <= self._last_stamp_s:
-            stamp = min(t_read_s, self._last_stamp_s + 1e-6)   # never backwards
+        stamp = _after(self._last_stamp_s, stamp, t_read_s)   # never backwards
         self._last_stamp_s = stamp
         return stamp, made
 
