@@ -8,11 +8,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ahrs.clock import Clock
-from ahrs.fusion.guard import tell_ranges
 from mavlink.protocol import connect, ftp, param_protocol, signing, stream_control
 from mavlink.protocol.links import Link
 from mavlink.unit import live, offsets, sensor_faults, settings
-from mavlink.unit.chip_filters import board_gyro_delay_s, tell_delay
+from mavlink.unit.chip_filters import board_gyro_delay_s
 from mavlink.unit.calibration import CalSettings, install as install_calibration
 from mavlink.unit.sampler import Sampler
 from mavlink.unit.service import Service
@@ -37,9 +36,8 @@ def build_unit(board, clock: Clock, links: list[Link], registry: Registry | None
         persistence = Persistence(registry, ParamStore(options.state_dir))
         persistence.load(keep=registry.non_defaults())   # values already set (command line) win
     sampler = Sampler(board, settings.build_filter(registry), settings.sensor_models(registry), clock=clock)
-    tell_ranges(sampler.filter, getattr(board, "config", None))    # saturated samples recognised
     sampler.gyro_delay_s = board_gyro_delay_s(board)
-    tell_delay(sampler.filter, sampler.gyro_delay_s if settings.lead(registry) else 0.0)
+    live.tell_board(sampler, registry)    # full scales (saturation) and the gyro delay (AHRS_QF_LEAD)
     service = Service(sampler, clock, registry, links)
     live.install(service)
     param_protocol.install(service, persistence)

@@ -44,8 +44,7 @@ class LiveSettings:
         current = filter_name(registry.values())
         if names & filter_params(current):
             sampler.filter = build_filter(registry)
-            tell_ranges(sampler.filter, getattr(sampler.board, "config", None))
-            tell_delay(sampler.filter, sampler.gyro_delay_s if lead(registry) else 0.0)
+            tell_board(sampler, registry)
             self.filter_rebuilds += 1
             log.info("filter %s rebuilt (%s changed)", current, ", ".join(sorted(names)))
         elif names & CALIBRATION_RESULTS:
@@ -59,7 +58,14 @@ class LiveSettings:
                 self.filter_restarts += 1
                 log.info("filter %s told of the new %s calibration", current, ", ".join(sorted(sensors)))
         if "AHRS_QF_LEAD" in names:                  # only what the filter reports changes
-            tell_delay(sampler.filter, sampler.gyro_delay_s if lead(registry) else 0.0)
+            tell_board(sampler, registry)
+
+
+def tell_board(sampler, registry) -> None:
+    """Tell the sampler's filter what the board imposes: its full scales (saturated samples are
+    recognised) and, unless AHRS_QF_LEAD is 0, the gyro chip's filter delay to make up."""
+    tell_ranges(sampler.filter, getattr(sampler.board, "config", None))
+    tell_delay(sampler.filter, sampler.gyro_delay_s if lead(registry) else 0.0)
 
 
 def install(service) -> LiveSettings:
