@@ -115,26 +115,25 @@ def _is_tlog(path: str) -> bool:
     return is_tlog(path)
 
 
-def _tlog_source(path: str):
+def _tlog_source(data: bytes, path: str):
     """The log's raw samples as replay CSV lines; progress on stderr for long logs at a terminal."""
     import sys
 
     from mavlink.cli.progress import Progress
     from mavlink.protocol.tlog import csv_lines
-    data = Path(path).read_bytes()
     bar = Progress(f"replay {Path(path).name}", sys.stderr)
     yield from csv_lines(data, path, bar.update)
     bar.done()
 
 
-def _parameter_values(args: argparse.Namespace, tlog: bool) -> dict[str, float]:
-    """Recorded values (tlog), then the --params file on top; empty when neither applies."""
+def _parameter_values(args: argparse.Namespace, log_data: bytes | None) -> dict[str, float]:
+    """Recorded values (tlog bytes `log_data`), then the --params file on top; empty when neither applies."""
     import logging
     log = logging.getLogger("minimu-ahrs.replay")
     values: dict[str, float] = {}
-    if tlog and not args.no_log_params:
+    if log_data is not None and not args.no_log_params:
         from mavlink.protocol.tlog import recorded_params
-        values.update(recorded_params(Path(args.input).read_bytes(), args.input))
+        values.update(recorded_params(log_data, args.input))
         log.info("%s: replaying with the %d parameters it recorded", args.input, len(values))
     if args.params:
         from params.parm import parse_parm
@@ -168,13 +167,13 @@ def _filter_and_models(args: argparse.Namespace, values: dict[str, float]):
     return make_filter(name, **{**filter_settings, **overrides}), settings.sensor_models(registry)
 
 
-def _lead_as_recorded(filt, path: str, values: dict[str, float]) -> None:
+def _lead_as_recorded(filt, data: bytes, path: str, values: dict[str, float]) -> None:
     """Give the filter the gyro delay the log recorded, as the unit did unless AHRS_QF_LEAD was 0."""
     from mavlink.protocol.tlog import recorded_gyro_delay_s
     from mavlink.unit.chip_filters import tell_delay
     from params.table import BY_NAME
     if values.get("AHRS_QF_LEAD", BY_NAME["AHRS_QF_LEAD"].default):
-        tell_delay(filt, recorded_gyro_delay_s(Path(path).read_bytes(), path))
+        tell_delay(filt, recorded_gyro_delay_s(data, path))
 
 
 def _board_run(args: argparse.Namespace) -> int:
@@ -221,14 +220,15 @@ def run(args: argparse.Namespace) -> int:
     if args.board:
         return _board_run(args)
     tlog = args.input != "-" and _is_tlog(args.input)
-    values = _parameter_values(args, tlog)
+    log_data = Path(args.input).read_bytes() if tlog else None     # read once: parameters, delay, samples
+    values = _parameter_values(args, log_data)
     filt, models = _filter_and_models(args, values)
-    if tlog:
-        _lead_as_recorded(filt, args.input, values)
+    if log_data is not None:
+        _lead_as_recorded(filt, log_data, args.input, values)
     if args.input == "-":
         source, source_name = sys.stdin, "<stdin>"
     elif tlog:
-        source, source_name = _tlog_source(args.input), args.input
+        source, source_name = _tlog_source(log_data, args.input), args.input
     else:
         source, source_name = open(args.input, encoding="utf-8", newline=""), args.input
     try:

@@ -171,7 +171,7 @@ class Recorder:
                                                 M.MAV_PARAM_TYPE_REAL32, len(items), i)
             self.writer.write(self.service.encoder.encode(msg))
         delay = M.MAVLink_named_value_float_message(0, GYRO_DELAY_NAME.encode(),
-                                                    float(getattr(self.service.sampler, "gyro_delay_s", 0.0)))
+                                                    float(self.service.sampler.gyro_delay_s))
         self.writer.write(self.service.encoder.encode(delay))
 
     def on_sample(self, sample) -> None:
