@@ -195,10 +195,10 @@ TABLE: tuple[ParamSpec, ...] = (
                       "and bandwidth), so turns are not reported late; 0 as filtered")),
     # -- the residual hard iron learned on line (issue 18; ahrs/fusion/hard_iron.py) -------------------- 53
     *_group("filter",
-            ParamSpec("AHRS_QF_HI_LEARN", I, 0, 0, 1, "", "quaternion filter: 1 learn the hard iron the "
-                      "calibration left, on line (only along directions the turns covered, bounded, never "
-                      "from a disturbed field; SENSOR_OFFSETS reports it); 0 off (a field gradient in the "
-                      "room can pass for one)")),
+            ParamSpec("AHRS_QF_HI_LEARN", I, 1, 0, 1, "", "quaternion filter: 1 learn the hard iron the "
+                      "calibration left, on line (only along directions the turns covered, only an offset of "
+                      "5 % of the field or more that explains most of the field's norm variation, bounded, "
+                      "never from a disturbed field; SENSOR_OFFSETS reports it); 0 off")),
 )
 
 BY_NAME: dict[str, ParamSpec] = {spec.name: spec for spec in TABLE}

@@ -12,6 +12,18 @@ along it, so turns about one axis (a vehicle, a board on a table) learn the two 
 components and leave the third alone. It is bounded (|h| <= `max_frac`·r), it moves towards the
 fit with time constant `follow_s` (no heading jumps), and the filter feeds it only samples it
 judged undisturbed, so a magnet passing by is not learned as an offset.
+
+Two more gates keep it from learning what is not a hard iron. A field gradient the board moves
+through, a soft-iron or scale error, or a field that changes with position all move the samples
+off the sphere too, and a sphere fit over partial coverage turns part of that into a small
+offset. On the BROAD recordings as they are (a well calibrated IMU) such fits reach 4.7 % of
+the field and explain up to 1.6× the variance they leave, but never both at once (at most 0.78 of
+the way through both gates together); a residual hard iron of a few µT, as a calibration leaves
+(issue 18), clears both. So a fit is taken only when
+- it explains at least `min_explained` times the variance of |m|² it leaves unexplained (the
+  offset is the main reason the field's norm varies, not noise or a gradient), and
+- it is at least `min_frac` of the field (2.2 µT of a 44 µT field: a heading error of up to 8°
+  against a 16 µT horizontal field; smaller offsets are what the calibration is there for).
 """
 from __future__ import annotations
 
@@ -24,19 +36,22 @@ from ..types import Vec3
 
 class HardIronEstimator:
     def __init__(self, tau_s: float = 60.0, solve_s: float = 1.0, coverage: float = 0.03,
-                 max_frac: float = 0.25, follow_s: float = 5.0, min_span_s: float = 10.0):
+                 max_frac: float = 0.25, follow_s: float = 5.0, min_span_s: float = 10.0,
+                 min_explained: float = 0.5, min_frac: float = 0.05):
         self.tau_s, self.solve_s, self.coverage = tau_s, solve_s, coverage
         self.max_frac, self.follow_s, self.min_span_s = max_frac, follow_s, min_span_s
+        self.min_explained, self.min_frac = min_explained, min_frac
         self.reset()
 
     def reset(self) -> None:
         self.offset: Vec3 = (0.0, 0.0, 0.0)          # the estimate in use (filter units)
         self._target = np.zeros(3)
-        self._s = [0.0] * 14                         # forgotten sums, see add()
+        self._s = [0.0] * 15                         # forgotten sums, see add()
         self._span_s = 0.0
         self._since_solve_s = 0.0
         self.accepted = 0                            # solves that moved the estimate
         self.observable = 0                          # directions covered at the last solve (0..3)
+        self.explained = 0.0                         # variance explained / left at the last solve
 
     def add(self, m: Vec3, dt_s: float) -> None:
         """One undisturbed raw sample taken `dt_s` after the previous one."""
@@ -46,8 +61,8 @@ class HardIronEstimator:
         s = self._s
         x, y, z = m
         q = x * x + y * y + z * z
-        vals = (1.0, x, y, z, x * x, y * y, z * z, x * y, x * z, y * z, q, x * q, y * q, z * q)
-        for i in range(14):
+        vals = (1.0, x, y, z, x * x, y * y, z * z, x * y, x * z, y * z, q, x * q, y * q, z * q, q * q)
+        for i in range(15):
             s[i] = f * s[i] + vals[i]
         self._span_s += dt_s
         self._since_solve_s += dt_s
@@ -60,7 +75,7 @@ class HardIronEstimator:
             self.offset = (o[0] + k * (t[0] - o[0]), o[1] + k * (t[1] - o[1]), o[2] + k * (t[2] - o[2]))
 
     def _solve(self) -> None:
-        n, sx, sy, sz, sxx, syy, szz, sxy, sxz, syz, sq, sxq, syq, szq = self._s
+        n, sx, sy, sz, sxx, syy, szz, sxy, sxz, syz, sq, sxq, syq, szq, sqq = self._s
         if n <= 10.0 or self._span_s < self.min_span_s:
             return
         mean = np.array([sx, sy, sz]) / n
@@ -98,7 +113,14 @@ class HardIronEstimator:
         r = math.sqrt(max(float(sol[-1] + h @ h), 0.0))
         if not (np.all(np.isfinite(h)) and r > 0.0):
             return
+        # residual sums of squares of |m|² - 2·m·h - c: at the fit, and with no offset (c = mean |m|²)
+        p = np.concatenate([h, sol[-1:]])
+        rss_fit = sqq - 2.0 * float(p @ atb) + float(p @ ata @ p)
+        rss_none = sqq - sq * sq / n
+        self.explained = (rss_none - rss_fit) / rss_fit if rss_fit > 0.0 else math.inf
         norm = float(np.linalg.norm(h))
+        if not (self.explained >= self.min_explained and norm >= self.min_frac * r):
+            return                                   # not (mainly) a hard iron, or too small to tell
         if norm > self.max_frac * r:                 # bounded: a larger offset is not a residual
             h = h * (self.max_frac * r / norm)
         self._target = h

@@ -78,11 +78,12 @@ class QuaternionSettings:
     mag_new_min_rate_rad_s: float = math.radians(20.0)
     mag_ref_at_rest: bool = True          # learn the first reference at rest too
     max_dt_s: float = 0.1                 # longer gaps are clamped (and flagged)
-    hard_iron: bool = False               # learn the residual hard iron on line (hard_iron.py); off:
-                                          # on BROAD as recorded it costs 1.98° -> 2.44° (fast motion)
+    hard_iron: bool = True                # learn the residual hard iron on line (hard_iron.py)
     hard_iron_tau_s: float = 60.0         # its least-squares window
     hard_iron_coverage: float = 0.03      # spread (over r²) a direction needs before it is learned
     hard_iron_max_frac: float = 0.25      # bound: |offset| <= this × field norm
+    hard_iron_min_explained: float = 0.5  # a fit must explain this × the |m|² variance it leaves
+    hard_iron_min_frac: float = 0.05      # ... and be at least this × field norm (hard_iron.py)
 
     def __post_init__(self):
         for name in ("tau_accel_s", "tau_mag_s", "rest_tau_s", "mag_ref_tau_s", "max_dt_s", "rest_commit_s"):
@@ -123,7 +124,8 @@ class QuaternionFilter:
         self._lead_s = 0.0
         s = self.settings
         self._hi = HardIronEstimator(s.hard_iron_tau_s, coverage=s.hard_iron_coverage,
-                                     max_frac=s.hard_iron_max_frac) if s.hard_iron else None
+                                     max_frac=s.hard_iron_max_frac, min_explained=s.hard_iron_min_explained,
+                                     min_frac=s.hard_iron_min_frac) if s.hard_iron else None
         self.reset()
 
     def set_delay(self, delay_s: float) -> None:
@@ -140,6 +142,7 @@ class QuaternionFilter:
         self._qg: Quat = (1.0, 0.0, 0.0, 0.0)        # q_gyro: sensor -> quasi-inertial I
         self._qa: Quat = (1.0, 0.0, 0.0, 0.0)        # q_incl: I -> E' (inclination corrected)
         self._delta = 0.0                            # heading rotation about NED down, rad
+        self._hi_used: Vec3 = (0.0, 0.0, 0.0)        # the hard-iron offset δ was last corrected with
         self._cd, self._sd = 1.0, 0.0                # cos/sin(δ/2)
         self._bias: Vec3 = (0.0, 0.0, 0.0)
         self._rate: Vec3 = (0.0, 0.0, 0.0)
@@ -490,6 +493,9 @@ class QuaternionFilter:
         self._mag_ignored = False
         if s.mag_rejection and dt > 0.0:
             k = self._mag_disturbance(dt, norm, dip, k)
+        if hi is not None and hi.offset != self._hi_used:
+            self._carry_heading(m, self._hi_used, math.atan2(ey, ex), (w, x, y, z))
+            self._hi_used = hi.offset
         # heading disagreement: the field's horizontal direction in E' should be north (δ = -ψ)
         dis = -math.atan2(ey, ex) - self._delta
         if dis > math.pi:
@@ -508,8 +514,24 @@ class QuaternionFilter:
             d += TWO_PI
         self._delta = d
         self._cd, self._sd = math.cos(0.5 * d), math.sin(0.5 * d)
-        if hi is not None and dt > 0.0 and not self._mag_disturbed and not self._mag_ignored:
-            hi.add(m, dt)                            # only fields judged undisturbed teach the offset
+        if hi is not None and dt > 0.0 and not (self._mag_disturbed or self._mag_ignored or self._rest):
+            hi.add(m, dt)      # only undisturbed fields teach the offset; a rest adds weight, not spread
+
+    def _carry_heading(self, m: Vec3, old: Vec3, north_new: float, q: Quat) -> None:
+        """The hard-iron offset moved from `old`: turn δ by the change it makes in this field's
+        direction in E' (`north_new` with the new offset), so the heading follows the offset at
+        once rather than over tau_mag_s. Only when δ already follows the field (past the start-up
+        mean, not disturbed)."""
+        if self._mag_disturbed or self._mag_n * self._k_mag < 1.0:
+            return
+        w, x, y, z = q
+        mx, my, mz = m[0] - old[0], m[1] - old[1], m[2] - old[2]
+        tx = 2.0 * (y * mz - z * my)
+        ty = 2.0 * (z * mx - x * mz)
+        tz = 2.0 * (x * my - y * mx)
+        ex = mx + w * tx + (y * tz - z * ty)
+        ey = my + w * ty + (z * tx - x * tz)
+        self._delta = math.remainder(self._delta + math.atan2(ey, ex) - north_new, TWO_PI)
 
     def _mag_disturbance(self, dt: float, norm: float, dip: float, k: float) -> float:
         """Norm/dip test against a learned reference (as VQF); returns the heading gain to use."""
