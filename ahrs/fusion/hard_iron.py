@@ -23,7 +23,9 @@ the way through both gates together); a residual hard iron of a few µT, as a ca
 - it explains at least `min_explained` times the variance of |m|² it leaves unexplained (the
   offset is the main reason the field's norm varies, not noise or a gradient), and
 - it is at least `min_frac` of the field (2.2 µT of a 44 µT field: a heading error of up to 8°
-  against a 16 µT horizontal field; smaller offsets are what the calibration is there for).
+  against a 16 µT horizontal field; smaller offsets are what the calibration is there for),
+- and the fits have passed both for `confirm_s` in a row: a gradient swept by the path passes now
+  and then, a hard iron all the time.
 """
 from __future__ import annotations
 
@@ -37,10 +39,11 @@ from ..types import Vec3
 class HardIronEstimator:
     def __init__(self, tau_s: float = 60.0, solve_s: float = 1.0, coverage: float = 0.03,
                  max_frac: float = 0.25, follow_s: float = 5.0, min_span_s: float = 10.0,
-                 min_explained: float = 0.5, min_frac: float = 0.05):
+                 min_explained: float = 0.5, min_frac: float = 0.05, confirm_s: float = 10.0):
         self.tau_s, self.solve_s, self.coverage = tau_s, solve_s, coverage
         self.max_frac, self.follow_s, self.min_span_s = max_frac, follow_s, min_span_s
         self.min_explained, self.min_frac = min_explained, min_frac
+        self.confirm_s = confirm_s
         self.reset()
 
     def reset(self) -> None:
@@ -51,6 +54,7 @@ class HardIronEstimator:
         self._since_solve_s = 0.0
         self.accepted = 0                            # solves that moved the estimate
         self.observable = 0                          # directions covered at the last solve (0..3)
+        self._confirmed_s = 0.0                      # how long the fits have passed both gates
         self.explained = 0.0                         # variance explained / left at the last solve
 
     def add(self, m: Vec3, dt_s: float) -> None:
@@ -120,7 +124,11 @@ class HardIronEstimator:
         self.explained = (rss_none - rss_fit) / rss_fit if rss_fit > 0.0 else math.inf
         norm = float(np.linalg.norm(h))
         if not (self.explained >= self.min_explained and norm >= self.min_frac * r):
+            self._confirmed_s = 0.0
             return                                   # not (mainly) a hard iron, or too small to tell
+        self._confirmed_s += self.solve_s
+        if self._confirmed_s < self.confirm_s:      # a gradient passes now and then; an offset stays
+            return
         if norm > self.max_frac * r:                 # bounded: a larger offset is not a residual
             h = h * (self.max_frac * r / norm)
         self._target = h
