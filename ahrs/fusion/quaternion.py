@@ -145,6 +145,7 @@ class QuaternionFilter:
         self._qa: Quat = (1.0, 0.0, 0.0, 0.0)        # q_incl: I -> E' (inclination corrected)
         self._delta = 0.0                            # heading rotation about NED down, rad
         self._hi_used: Vec3 = (0.0, 0.0, 0.0)        # the hard-iron offset δ was last corrected with
+        self._hi_rot = [0.0] * 6                     # δ's low-pass of rows x, y of R (sensor -> E')
         self._cd, self._sd = 1.0, 0.0                # cos/sin(δ/2)
         self._bias: Vec3 = (0.0, 0.0, 0.0)
         self._rate: Vec3 = (0.0, 0.0, 0.0)
@@ -496,8 +497,7 @@ class QuaternionFilter:
         if s.mag_rejection and dt > 0.0:
             k = self._mag_disturbance(dt, norm, dip, k)
         if hi is not None and hi.offset != self._hi_used:
-            self._carry_heading(m, self._hi_used, math.atan2(ey, ex), (w, x, y, z))
-            self._hi_used = hi.offset
+            self._carry_heading(hi.offset, ex, ey)
         # heading disagreement: the field's horizontal direction in E' should be north (δ = -ψ)
         dis = -math.atan2(ey, ex) - self._delta
         if dis > math.pi:
@@ -509,6 +509,12 @@ class QuaternionFilter:
         if n * self._k_mag < 1.0:                # start: growing-window mean of the heading
             k = 1.0 / n
         step = k * dis
+        if hi is not None:                       # δ's own low-pass of the rotation into E' (rows x, y)
+            r = self._hi_rot
+            rot = (1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - w * z), 2.0 * (x * z + w * y),
+                   2.0 * (x * y + w * z), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - w * x))
+            for i in range(6):
+                r[i] += k * (rot[i] - r[i])
         d = self._delta + step
         if d > math.pi:
             d -= TWO_PI
@@ -519,21 +525,20 @@ class QuaternionFilter:
         if hi is not None and dt > 0.0 and not (self._mag_disturbed or self._mag_ignored or self._rest):
             hi.add(m, dt)      # only undisturbed fields teach the offset; a rest adds weight, not spread
 
-    def _carry_heading(self, m: Vec3, old: Vec3, north_new: float, q: Quat) -> None:
-        """The hard-iron offset moved from `old`: turn δ by the change it makes in this field's
-        direction in E' (`north_new` with the new offset), so the heading follows the offset at
-        once rather than over tau_mag_s. Only when δ already follows the field (past the start-up
-        mean, not disturbed)."""
-        if self._mag_disturbed or self._mag_n * self._k_mag < 1.0:
-            return
-        w, x, y, z = q
-        mx, my, mz = m[0] - old[0], m[1] - old[1], m[2] - old[2]
-        tx = 2.0 * (y * mz - z * my)
-        ty = 2.0 * (z * mx - x * mz)
-        tz = 2.0 * (x * my - y * mx)
-        ex = mx + w * tx + (y * tz - z * ty)
-        ey = my + w * ty + (z * tx - x * tz)
-        self._delta = math.remainder(self._delta + math.atan2(ey, ex) - north_new, TWO_PI)
+    def _carry_heading(self, offset: Vec3, ex: float, ey: float) -> None:
+        """The hard-iron offset moved: move δ to where its low-pass would settle with the new
+        offset. δ averages the field's heading in E' over tau_mag_s, so the change is the old
+        offset's error seen through the same average of the rotation (`_hi_rot`), not through
+        this sample's orientation: a board that keeps turning averages a body-fixed offset out."""
+        u = self._hi_used
+        self._hi_used = offset
+        dx, dy, dz = offset[0] - u[0], offset[1] - u[1], offset[2] - u[2]
+        r = self._hi_rot
+        rx = r[0] * dx + r[1] * dy + r[2] * dz       # the low-passed R·Δh, E' x and y
+        ry = r[3] * dx + r[4] * dy + r[5] * dz
+        rho2 = ex * ex + ey * ey
+        if rho2 > 0.0:
+            self._delta = math.remainder(self._delta + (ex * ry - ey * rx) / rho2, TWO_PI)
 
     def _mag_disturbance(self, dt: float, norm: float, dip: float, k: float) -> float:
         """Norm/dip test against a learned reference (as VQF); returns the heading gain to use."""

@@ -61,3 +61,64 @@ def test_reset_forgets():
     est = _feed(HardIronEstimator(), (0.02, -0.025, 0.01), axes=(0, 1, 2), seconds=30.0)
     est.reset()
     assert est.offset == (0.0, 0.0, 0.0) and est.accepted == 0
+
+
+# ---- what is not a hard iron is not learned (issue 18: BROAD as recorded must not lose) ------------
+
+def _feed_field(est, axes, strength=lambda t: 1.0, seconds=120.0, rate_hz=50.0, seed=0, offset=(0.0, 0.0, 0.0)):
+    """As _feed, with the field's strength changing along the path (a gradient the board moves through)."""
+    rng = np.random.default_rng(seed)
+    q = (1.0, 0.0, 0.0, 0.0)
+    dt = 1.0 / rate_hz
+    for k in range(int(seconds * rate_hz)):
+        t = k * dt
+        w = [0.0, 0.0, 0.0]
+        for i, a in enumerate(axes):
+            w[a] = 0.8 * math.sin(0.3 * t + i)
+        n = math.sqrt(w[0] ** 2 + w[1] ** 2 + w[2] ** 2)
+        if n > 0.0:
+            q = quat.normalize(quat.mul(q, quat.from_axis_angle((w[0] / n, w[1] / n, w[2] / n), n * dt)))
+        b = quat.rotate(quat.conj(q), FIELD_NED)
+        g = strength(t)
+        est.add(tuple(g * b[i] + offset[i] + rng.normal(0.0, 0.003) for i in range(3)), dt)
+    return est
+
+
+def test_an_offset_under_five_percent_of_the_field_is_left_to_the_calibration():
+    small = (0.012, -0.01, 0.005)                                        # 3.7 % of the field
+    assert _feed(HardIronEstimator(min_frac=0.0), small, axes=(0, 1, 2)).offset == pytest.approx(small, abs=0.003)
+    est = _feed(HardIronEstimator(), small, axes=(0, 1, 2))
+    assert est.accepted == 0 and est.offset == (0.0, 0.0, 0.0)
+    assert est.explained > 5.0                                            # it was a clean fit, only small
+
+
+def test_a_noisy_true_offset_is_still_learned():
+    est = _feed_field(HardIronEstimator(), axes=(0, 1, 2), offset=(0.02, -0.025, 0.01), seed=3)
+    assert est.offset == pytest.approx((0.02, -0.025, 0.01), abs=0.004)
+    assert est.explained >= est.min_explained
+
+
+def test_a_field_gradient_that_explains_little_is_not_taken_for_an_offset():
+    # the strength swings ±15 % along the path while the board turns about two axes: the sphere fit
+    # finds an "offset" of 5 % of the field that explains little of the norm's variance. (Larger
+    # swings that follow the orientation can still pass; in the filter the norm test marks a field
+    # 10 % off its reference disturbed, and disturbed samples never reach the estimator.)
+    sweep = lambda t: 1.0 + 0.15 * math.sin(0.05 * t)                     # noqa: E731
+    fooled = _feed_field(HardIronEstimator(min_explained=0.0), axes=(0, 2), strength=sweep)
+    assert fooled.accepted > 0 and math.hypot(*fooled.offset) > 0.045 * math.hypot(*FIELD_NED)
+    est = _feed_field(HardIronEstimator(), axes=(0, 2), strength=sweep)
+    assert est.accepted == 0 and est.offset == (0.0, 0.0, 0.0)
+
+
+def test_a_gradient_that_passes_the_gates_now_and_then_is_not_confirmed():
+    sweep = lambda t: 1.0 + 0.1 * math.sin(0.05 * t)                      # noqa: E731
+    fooled = _feed_field(HardIronEstimator(confirm_s=0.0), axes=(2,), strength=sweep)
+    assert fooled.accepted > 0 and math.hypot(*fooled.offset) > 0.05 * math.hypot(*FIELD_NED)
+    est = _feed_field(HardIronEstimator(), axes=(2,), strength=sweep)
+    assert est.accepted == 0 and est.offset == (0.0, 0.0, 0.0)
+
+
+def test_a_true_offset_is_taken_only_after_the_confirmation_time():
+    early = _feed(HardIronEstimator(confirm_s=1.0), (0.02, -0.025, 0.01), axes=(0, 1, 2), seconds=15.0)
+    late = _feed(HardIronEstimator(confirm_s=10.0), (0.02, -0.025, 0.01), axes=(0, 1, 2), seconds=15.0)
+    assert early.accepted > 0 and late.accepted == 0

@@ -1,0 +1,65 @@
+"""The default filter and the residual hard iron (issue 18): learned while the board turns, the
+heading moved with it at once, nothing learned at rest."""
+from __future__ import annotations
+
+import pytest
+
+from ahrs.fusion import make_filter
+from ahrs.sim.motion import Rest, Script, Turn
+
+from .test_fusion_support import SensorModel, heading_error_deg, simulate
+
+DOWN = (0.0, 0.0, 1.0)
+HARD_IRON_UT = (3.0, -2.5, 1.5)          # sensor frame, 9 % of the 45 µT field: what a calibration left
+
+
+def _motion(rest_s: float) -> Script:
+    steps = [Rest(rest_s)]
+    for k in range(12):
+        axis = (1.0, 0.0, 0.0) if k % 2 else (0.0, 1.0, 0.0)
+        steps += [Turn(axis, 60, 2.0), Turn(DOWN, 120, 3.0, "ned"), Turn(axis, -60, 2.0), Rest(1.0)]
+    return Script(steps + [Rest(5.0)])
+
+
+def _run(rest_s: float, **settings):
+    """(heading errors in degrees per row as (t, err), the time the offset was first taken, filter)"""
+    m = _motion(rest_s)
+    rec = simulate(m, m.period_s - 0.1, SensorModel(), seed=1)
+    f = make_filter("quaternion", **settings)
+    first, out = None, []
+    for (t, g, a, mag), q in zip(rec.rows, rec.truth):
+        if mag is not None:
+            mag = tuple(mag[i] + HARD_IRON_UT[i] for i in range(3))
+        f.update(t, g, a, mag)
+        if first is None and f.mag_offset != (0.0, 0.0, 0.0):
+            first = t
+        out.append((t, abs(heading_error_deg(f.estimate().q_ned_sensor, q))))
+    return out, first, f
+
+
+@pytest.fixture(scope="module")
+def short_rest():
+    return _run(3.0)
+
+
+def test_the_default_filter_learns_the_residual_and_ends_with_the_true_heading(short_rest):
+    out, first, f = short_rest
+    assert f.mag_offset == pytest.approx(HARD_IRON_UT, abs=0.3)
+    assert out[-1][1] < 0.3
+    off, _, _ = _run(3.0, hard_iron=False)
+    assert off[-1][1] > 0.8                                       # what the residual costs unlearned
+
+
+def test_the_heading_moves_with_the_offset_at_once(short_rest):
+    # δ is moved to where its own low-pass settles with the new offset; left to tau_mag_s alone the
+    # error in the 10 s after the offset is first taken reaches 1.5°
+    out, first, _ = short_rest
+    assert first is not None
+    assert max(e for t, e in out if first <= t <= first + 10.0) < 1.0
+
+
+def test_after_a_long_rest_the_offset_is_learned_once_the_board_turns():
+    out, first, f = _run(120.0)
+    assert first is not None and 120.0 < first < 150.0            # nothing at rest, then soon
+    assert f.mag_offset == pytest.approx(HARD_IRON_UT, abs=0.3)
+    assert out[-1][1] < 0.3
