@@ -14,21 +14,7 @@ FIELD_NED = (0.16, 0.0, 0.42)            # gauss: 16 µT horizontal as the issue
 
 def _feed(est, offset, axes, seconds=120.0, rate_hz=50.0, seed=0):
     """A board turning about `axes` (sensor frame) with a constant offset and a little noise."""
-    rng = np.random.default_rng(seed)
-    q = (1.0, 0.0, 0.0, 0.0)
-    dt = 1.0 / rate_hz
-    for k in range(int(seconds * rate_hz)):
-        t = k * dt
-        w = [0.0, 0.0, 0.0]
-        for i, a in enumerate(axes):
-            w[a] = 0.8 * math.sin(0.3 * t + i)      # rad/s, smooth
-        n = math.sqrt(w[0] ** 2 + w[1] ** 2 + w[2] ** 2)
-        if n > 0.0:
-            q = quat.normalize(quat.mul(q, quat.from_axis_angle((w[0] / n, w[1] / n, w[2] / n), n * dt)))
-        b = quat.rotate(quat.conj(q), FIELD_NED)
-        m = tuple(b[i] + offset[i] + rng.normal(0.0, 0.003) for i in range(3))
-        est.add(m, dt)
-    return est
+    return _feed_field(est, axes, seconds=seconds, rate_hz=rate_hz, seed=seed, offset=offset)
 
 
 def test_full_rotation_learns_the_offset():
@@ -66,7 +52,8 @@ def test_reset_forgets():
 # ---- what is not a hard iron is not learned (issue 18: BROAD as recorded must not lose) ------------
 
 def _feed_field(est, axes, strength=lambda t: 1.0, seconds=120.0, rate_hz=50.0, seed=0, offset=(0.0, 0.0, 0.0)):
-    """As _feed, with the field's strength changing along the path (a gradient the board moves through)."""
+    """A board turning smoothly about `axes` (sensor frame): the field, its strength changing along the
+    path as `strength(t)` (a gradient the board moves through), plus `offset` and a little noise."""
     rng = np.random.default_rng(seed)
     q = (1.0, 0.0, 0.0, 0.0)
     dt = 1.0 / rate_hz
