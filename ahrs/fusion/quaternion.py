@@ -436,10 +436,8 @@ class QuaternionFilter:
         y = -c/dt + LP(R·b̂) ≈ LP(R)·b, so the error e = y - LP(R)·b̂ and b̂ += dt/tau_bias · LP(R)ᵀe.
         This keeps the bias observable while the board turns (a plain integral of c is not).
         """
-        w, x, y, z = _mul(self._qa, self._qg)
         bx, by, bz = self._bias
-        r00, r01, r02 = 1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - w * z), 2.0 * (x * z + w * y)
-        r10, r11, r12 = 2.0 * (x * y + w * z), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - w * x)
+        r00, r01, r02, r10, r11, r12 = _rows_xy(_mul(self._qa, self._qg))
         vals = (r00, r01, r02, r10, r11, r12, r00 * bx + r01 * by + r02 * bz, r10 * bx + r11 * by + r12 * bz)
         b0, b1, b2, a1, a2 = self._acc_coef
         s1, s2 = self._mb_s1, self._mb_s2
@@ -511,8 +509,7 @@ class QuaternionFilter:
         step = k * dis
         if hi is not None:                       # δ's own low-pass of the rotation into E' (rows x, y)
             r = self._hi_rot
-            rot = (1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - w * z), 2.0 * (x * z + w * y),
-                   2.0 * (x * y + w * z), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - w * x))
+            rot = _rows_xy((w, x, y, z))
             for i in range(6):
                 r[i] += k * (rot[i] - r[i])
         d = self._delta + step
@@ -649,6 +646,13 @@ class QuaternionFilter:
     def dt_clamped(self) -> int:
         """How many sample gaps longer than max_dt_s were clamped."""
         return self._dt_clamped
+
+
+def _rows_xy(q: Quat) -> tuple[float, float, float, float, float, float]:
+    """Rows x and y of the rotation matrix of q (sensor -> E'), flattened: the horizontal part."""
+    w, x, y, z = q
+    return (1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - w * z), 2.0 * (x * z + w * y),
+            2.0 * (x * y + w * z), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - w * x))
 
 
 def _mul(a: Quat, b: Quat) -> Quat:
