@@ -197,7 +197,8 @@ TABLE: tuple[ParamSpec, ...] = (
     *_group("filter",
             ParamSpec("AHRS_QF_HI_LEARN", I, 1, 0, 1, "", "quaternion filter: 1 learn the hard iron the "
                       "calibration left, on line (only along directions the turns covered, only an offset of "
-                      "5 % of the field or more that explains a third or more of the variation of its norm for 10 s, "
+                      "5 % of the field or more that explains a third or more of the variation of its norm, in three "
+                      "fits in a row that agree (a gradient's fit moves with the path), "
                       "bounded, never from a disturbed field; SENSOR_OFFSETS reports it); 0 off")),
 )
 

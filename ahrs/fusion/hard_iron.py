@@ -24,8 +24,13 @@ the way through both gates together); a residual hard iron of a few µT, as a ca
   offset is the main reason the field's norm varies, not noise or a gradient), and
 - it is at least `min_frac` of the field (2.2 µT of a 44 µT field: a heading error of up to 8°
   against a 16 µT horizontal field; smaller offsets are what the calibration is there for),
-- and the fits have passed both for `confirm_s` in a row: a gradient swept by the path passes now
-  and then, a hard iron all the time.
+- and the fits have passed both for `confirm_s` in a row (three solves) while standing still: each
+  within `still_frac` of its size of the one before. A gradient swept by the path passes now and
+  then, and its fit moves with the path (9-15 % of its size per second on the ±10-20 % sweeps of
+  tests/ahrs/test_fusion_hard_iron.py); a hard iron's fit stays still (typically under 5 % per
+  second on the board replays of BROAD, once the gates pass). That test, not a long wait, is what
+  keeps the sweeps out: a 10 s confirmation without it still learned 2 of those 12 sweeps and cost
+  the board replays 0.15° (bench/BOARD.md).
 """
 from __future__ import annotations
 
@@ -39,11 +44,12 @@ from ..types import Vec3
 class HardIronEstimator:
     def __init__(self, tau_s: float = 60.0, solve_s: float = 1.0, coverage: float = 0.03,
                  max_frac: float = 0.25, follow_s: float = 5.0, min_span_s: float = 10.0,
-                 min_explained: float = 0.5, min_frac: float = 0.05, confirm_s: float = 10.0):
+                 min_explained: float = 0.5, min_frac: float = 0.05, confirm_s: float = 3.0,
+                 still_frac: float = 0.06):
         self.tau_s, self.solve_s, self.coverage = tau_s, solve_s, coverage
         self.max_frac, self.follow_s, self.min_span_s = max_frac, follow_s, min_span_s
         self.min_explained, self.min_frac = min_explained, min_frac
-        self.confirm_s = confirm_s
+        self.confirm_s, self.still_frac = confirm_s, still_frac
         self.reset()
 
     def reset(self) -> None:
@@ -56,6 +62,7 @@ class HardIronEstimator:
         self.observable = 0                          # directions covered at the last solve (0..3)
         self._confirmed_s = 0.0                      # how long the fits have passed both gates
         self.explained = 0.0                         # variance explained / left at the last solve
+        self._last_fit: np.ndarray | None = None     # the previous solve's fit, if it passed the gates
 
     def add(self, m: Vec3, dt_s: float) -> None:
         """One undisturbed raw sample taken `dt_s` after the previous one."""
@@ -125,9 +132,13 @@ class HardIronEstimator:
         norm = float(np.linalg.norm(h))
         if not (self.explained >= self.min_explained and norm >= self.min_frac * r):
             self._confirmed_s = 0.0
+            self._last_fit = None
             return                                   # not (mainly) a hard iron, or too small to tell
+        last, self._last_fit = self._last_fit, h
+        if last is None or float(np.linalg.norm(h - last)) > self.still_frac * norm:
+            self._confirmed_s = 0.0                  # the fit moves with the path: not a constant offset
         self._confirmed_s += self.solve_s
-        if self._confirmed_s < self.confirm_s:      # a gradient passes now and then; an offset stays
+        if self._confirmed_s < self.confirm_s:      # an offset stays; a gradient passes now and then
             return
         if norm > self.max_frac * r:                 # bounded: a larger offset is not a residual
             h = h * (self.max_frac * r / norm)

@@ -84,7 +84,8 @@ class QuaternionSettings:
     hard_iron_max_frac: float = 0.25      # bound: |offset| <= this × field norm
     hard_iron_min_explained: float = 0.5  # a fit must explain this × the |m|² variance it leaves
     hard_iron_min_frac: float = 0.05      # ... and be at least this × field norm (hard_iron.py)
-    hard_iron_confirm_s: float = 10.0     # ... for this long in a row
+    hard_iron_confirm_s: float = 3.0      # ... for this long in a row
+    hard_iron_still_frac: float = 0.06    # ... each fit within this × its size of the one before
 
     def __post_init__(self):
         for name in ("tau_accel_s", "tau_mag_s", "rest_tau_s", "mag_ref_tau_s", "max_dt_s", "rest_commit_s"):
@@ -127,7 +128,7 @@ class QuaternionFilter:
         self._hi = HardIronEstimator(
             s.hard_iron_tau_s, coverage=s.hard_iron_coverage, max_frac=s.hard_iron_max_frac,
             min_explained=s.hard_iron_min_explained, min_frac=s.hard_iron_min_frac,
-            confirm_s=s.hard_iron_confirm_s) if s.hard_iron else None
+            confirm_s=s.hard_iron_confirm_s, still_frac=s.hard_iron_still_frac) if s.hard_iron else None
         self.reset()
 
     def set_delay(self, delay_s: float) -> None:

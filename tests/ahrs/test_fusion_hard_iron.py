@@ -98,11 +98,29 @@ def test_a_field_gradient_that_explains_little_is_not_taken_for_an_offset():
 
 
 def test_a_gradient_that_passes_the_gates_now_and_then_is_not_confirmed():
+    # a ±10 % sweep passes both gates for a few seconds, but its fit moves with the path (9-15 % of
+    # its size per solve); a hard iron's fit stays still (under 5 %)
     sweep = lambda t: 1.0 + 0.1 * math.sin(0.05 * t)                      # noqa: E731
-    fooled = _feed_field(HardIronEstimator(confirm_s=0.0), axes=(2,), strength=sweep)
+    fooled = _feed_field(HardIronEstimator(still_frac=math.inf), axes=(2,), strength=sweep)
     assert fooled.accepted > 0 and math.hypot(*fooled.offset) > 0.05 * math.hypot(*FIELD_NED)
     est = _feed_field(HardIronEstimator(), axes=(2,), strength=sweep)
     assert est.accepted == 0 and est.offset == (0.0, 0.0, 0.0)
+
+
+@pytest.mark.parametrize("amp", [0.1, 0.15, 0.2])
+@pytest.mark.parametrize("axes", [(2,), (0, 2)])
+@pytest.mark.parametrize("w_rad_s", [0.03, 0.08])
+def test_gradient_sweeps_are_not_learned(amp, axes, w_rad_s):
+    # the family the stillness test is there for: strength swings of ±10-20 % over 40-200 s while
+    # the board turns. Without it, 8 of these 12 are learned (2 with a 10 s confirmation instead)
+    sweep = lambda t: 1.0 + amp * math.sin(w_rad_s * t)                   # noqa: E731
+    assert _feed_field(HardIronEstimator(), axes=axes, strength=sweep).accepted == 0
+
+
+def test_a_still_fit_is_taken_after_confirm_s():
+    est = _feed(HardIronEstimator(), (0.02, -0.025, 0.01), axes=(0, 1, 2), seconds=30.0)
+    assert est.accepted > 0
+    assert est.offset == pytest.approx((0.02, -0.025, 0.01), abs=0.006)
 
 
 def test_a_true_offset_is_taken_only_after_the_confirmation_time():

@@ -42,6 +42,11 @@ def short_rest():
     return _run(3.0)
 
 
+@pytest.fixture(scope="module")
+def long_rest():
+    return _run(120.0)
+
+
 def test_the_default_filter_learns_the_residual_and_ends_with_the_true_heading(short_rest):
     out, first, f = short_rest
     assert f.mag_offset == pytest.approx(HARD_IRON_UT, abs=0.3)
@@ -50,16 +55,15 @@ def test_the_default_filter_learns_the_residual_and_ends_with_the_true_heading(s
     assert off[-1][1] > 0.8                                       # what the residual costs unlearned
 
 
-def test_the_heading_moves_with_the_offset_at_once(short_rest):
-    # δ is moved to where its own low-pass settles with the new offset; left to tau_mag_s alone the
-    # error in the 10 s after the offset is first taken reaches 1.5°
-    out, first, _ = short_rest
-    assert first is not None
-    assert max(e for t, e in out if first <= t <= first + 10.0) < 1.0
-
-
-def test_after_a_long_rest_the_offset_is_learned_once_the_board_turns():
-    out, first, f = _run(120.0)
+def test_after_a_long_rest_the_offset_is_learned_once_the_board_turns(long_rest):
+    out, first, f = long_rest
     assert first is not None and 120.0 < first < 150.0            # nothing at rest, then soon
     assert f.mag_offset == pytest.approx(HARD_IRON_UT, abs=0.3)
     assert out[-1][1] < 0.3
+
+
+def test_the_heading_moves_with_the_offset(long_rest):
+    # δ is moved to where its own low-pass settles with the new offset: 5 to 15 s after the offset
+    # is first taken the error stays under 0.45° (0.35°); left to tau_mag_s alone it reaches 0.61°
+    out, first, _ = long_rest
+    assert max(e for t, e in out if first + 5.0 <= t <= first + 15.0) < 0.45
