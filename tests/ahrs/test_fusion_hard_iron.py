@@ -117,7 +117,7 @@ def test_gradient_sweeps_are_not_learned(amp, axes, w_rad_s):
     assert _feed_field(HardIronEstimator(), axes=axes, strength=sweep).accepted == 0
 
 
-def test_a_still_fit_is_taken_after_confirm_s():
+def test_a_true_offset_s_fit_stands_still_and_is_taken_within_30_s():
     est = _feed(HardIronEstimator(), (0.02, -0.025, 0.01), axes=(0, 1, 2), seconds=30.0)
     assert est.accepted > 0
     assert est.offset == pytest.approx((0.02, -0.025, 0.01), abs=0.006)
