@@ -198,8 +198,9 @@ TABLE: tuple[ParamSpec, ...] = (
             ParamSpec("AHRS_QF_HI_LEARN", I, 1, 0, 1, "", "quaternion filter: 1 learn the hard iron the "
                       "calibration left, on line (only along directions the turns covered, only an offset of "
                       "5 % of the field or more that explains a third or more of the variation of its norm, in three "
-                      "fits in a row that agree (a gradient's fit moves with the path), "
-                      "bounded, never from a disturbed field; SENSOR_OFFSETS reports it); 0 off")),
+                      "fits in a row that agree (a gradient's fit moves with the path), on whose sphere the field of "
+                      "the last rest lies (a magnet that came since is not), bounded, never from a rejected field; "
+                      "SENSOR_OFFSETS reports it); 0 off")),
 )
 
 BY_NAME: dict[str, ParamSpec] = {spec.name: spec for spec in TABLE}

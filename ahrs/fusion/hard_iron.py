@@ -10,8 +10,8 @@ The estimate is trusted only where the rotations cover it: the spread of the sam
 eigenvalues of their covariance over r²) must reach `coverage` along a direction before h moves
 along it, so turns about one axis (a vehicle, a board on a table) learn the two horizontal
 components and leave the third alone. It is bounded (|h| <= `max_frac`·r), it moves towards the
-fit with time constant `follow_s` (no heading jumps), and the filter feeds it only samples it
-judged undisturbed, so a magnet passing by is not learned as an offset.
+fit with time constant `follow_s` (no heading jumps), and the filter feeds it only fields it did
+not reject (within half the reference norm, quaternion.py `_feed_hard_iron`), never at rest.
 
 Two more gates keep it from learning what is not a hard iron. A field gradient the board moves
 through, a soft-iron or scale error, or a field that changes with position all move the samples
@@ -31,6 +31,14 @@ the way through both gates together); a residual hard iron of a few µT, as a ca
   second on the board replays of BROAD, once the gates pass). That test, not a long wait, is what
   keeps the sweeps out: a 10 s confirmation without it still learned 2 of those 12 sweeps and cost
   the board replays 0.15° (bench/BOARD.md).
+
+And a hard iron was there at the last rest too: the raw field the board held then
+(`set_rest_field`) must lie on the fit's sphere, within `rest_tol`·r. A magnet fixed to the board
+since (BROAD 34) puts the samples on a sphere of its own, but that rest's field 11-20 % off it; the
+fits of a residual hard iron keep it within 4 % on the board replays (the field's strength in the
+room where the board moves differs from where it rested by about that much). It is learned after
+the next rest, if it stays. A magnet whose offset leaves the rest field's norm unchanged (one
+orthogonal enough to the field) is not caught by this.
 """
 from __future__ import annotations
 
@@ -45,11 +53,11 @@ class HardIronEstimator:
     def __init__(self, tau_s: float = 60.0, solve_s: float = 1.0, coverage: float = 0.03,
                  max_frac: float = 0.25, follow_s: float = 5.0, min_span_s: float = 10.0,
                  min_explained: float = 0.5, min_frac: float = 0.05, confirm_s: float = 3.0,
-                 still_frac: float = 0.06):
+                 still_frac: float = 0.06, rest_tol: float = 0.05):
         self.tau_s, self.solve_s, self.coverage = tau_s, solve_s, coverage
         self.max_frac, self.follow_s, self.min_span_s = max_frac, follow_s, min_span_s
         self.min_explained, self.min_frac = min_explained, min_frac
-        self.confirm_s, self.still_frac = confirm_s, still_frac
+        self.confirm_s, self.still_frac, self.rest_tol = confirm_s, still_frac, rest_tol
         self.reset()
 
     def reset(self) -> None:
@@ -63,9 +71,15 @@ class HardIronEstimator:
         self._confirmed_s = 0.0                      # how long the fits have passed both gates
         self.explained = 0.0                         # variance explained / left at the last solve
         self._last_fit: np.ndarray | None = None     # the previous solve's fit, if it passed the gates
+        self.rest_field: Vec3 | None = None          # the raw field at the last rest (set_rest_field)
+        self.rest_dev = 0.0                          # | |rest field - h| - r | / r at the last solve
+
+    def set_rest_field(self, m: Vec3) -> None:
+        """The raw field the board held at its last rest (one orientation: weight, not spread)."""
+        self.rest_field = m
 
     def add(self, m: Vec3, dt_s: float) -> None:
-        """One undisturbed raw sample taken `dt_s` after the previous one."""
+        """One raw sample, taken `dt_s` after the previous one, of a field the filter did not reject."""
         if dt_s <= 0.0:
             return
         f = math.exp(-dt_s / self.tau_s)
@@ -130,7 +144,10 @@ class HardIronEstimator:
         rss_none = sqq - sq * sq / n
         self.explained = (rss_none - rss_fit) / rss_fit if rss_fit > 0.0 else math.inf
         norm = float(np.linalg.norm(h))
-        if not (self.explained >= self.min_explained and norm >= self.min_frac * r):
+        if self.rest_field is not None:              # a hard iron was there at the rest too
+            self.rest_dev = abs(float(np.linalg.norm(np.asarray(self.rest_field) - h)) - r) / r
+        if not (self.explained >= self.min_explained and norm >= self.min_frac * r
+                and (self.rest_field is None or self.rest_dev <= self.rest_tol)):
             self._confirmed_s = 0.0
             self._last_fit = None
             return                                   # not (mainly) a hard iron, or too small to tell

@@ -86,6 +86,8 @@ class QuaternionSettings:
     hard_iron_min_frac: float = 0.05      # ... and be at least this × field norm (hard_iron.py)
     hard_iron_confirm_s: float = 3.0      # ... for this long in a row
     hard_iron_still_frac: float = 0.06    # ... each fit within this × its size of the one before
+    hard_iron_rest_tol: float = 0.05      # ... the last rest's field on its sphere, within this × r
+    hard_iron_feed_frac: float = 0.5      # fields marked disturbed within this × the reference norm feed it
 
     def __post_init__(self):
         for name in ("tau_accel_s", "tau_mag_s", "rest_tau_s", "mag_ref_tau_s", "max_dt_s", "rest_commit_s"):
@@ -128,7 +130,8 @@ class QuaternionFilter:
         self._hi = HardIronEstimator(
             s.hard_iron_tau_s, coverage=s.hard_iron_coverage, max_frac=s.hard_iron_max_frac,
             min_explained=s.hard_iron_min_explained, min_frac=s.hard_iron_min_frac,
-            confirm_s=s.hard_iron_confirm_s, still_frac=s.hard_iron_still_frac) if s.hard_iron else None
+            confirm_s=s.hard_iron_confirm_s, still_frac=s.hard_iron_still_frac,
+            rest_tol=s.hard_iron_rest_tol) if s.hard_iron else None
         self.reset()
 
     def set_delay(self, delay_s: float) -> None:
@@ -147,6 +150,7 @@ class QuaternionFilter:
         self._delta = 0.0                            # heading rotation about NED down, rad
         self._hi_used: Vec3 = (0.0, 0.0, 0.0)        # the hard-iron offset δ was last corrected with
         self._hi_rot = [0.0] * 6                     # δ's low-pass of rows x, y of R (sensor -> E')
+        self._rest_mag = [0.0, 0.0, 0.0, 0.0]        # raw field sums over this rest, and their count
         self._cd, self._sd = 1.0, 0.0                # cos/sin(δ/2)
         self._bias: Vec3 = (0.0, 0.0, 0.0)
         self._rate: Vec3 = (0.0, 0.0, 0.0)
@@ -227,6 +231,7 @@ class QuaternionFilter:
             self._mag_disturbed = self._mag_ignored = False
             self._mag_reject_t_s = 0.0
             self._mag_adopt = True
+            self._rest_mag = [0.0, 0.0, 0.0, 0.0]
             if self._hi is not None:
                 self._hi.reset()
 
@@ -520,8 +525,36 @@ class QuaternionFilter:
             d += TWO_PI
         self._delta = d
         self._cd, self._sd = math.cos(0.5 * d), math.sin(0.5 * d)
-        if hi is not None and dt > 0.0 and not (self._mag_disturbed or self._mag_ignored or self._rest):
-            hi.add(m, dt)      # only undisturbed fields teach the offset; a rest adds weight, not spread
+        if hi is not None and dt > 0.0:
+            self._feed_hard_iron(hi, m, norm, dt)
+
+    def _feed_hard_iron(self, hi: HardIronEstimator, m: Vec3, norm: float, dt: float) -> None:
+        """At rest the raw field's mean over this rest becomes the estimator's rest field (one
+        orientation adds weight, not spread, so it is not fed), unless the field is rejected against
+        a reference (a magnet brought close is no rest field). Moving, the undisturbed fields teach
+        the offset, and so do fields the norm/dip test marked disturbed that stay within
+        hard_iron_feed_frac of the reference norm, once a rest field is known: an offset of 6 µT or
+        more moves |m| out of the test's 10 % as the board turns, which would leave the estimator
+        only a band of its sphere and a wrong fit (bench/BOARD.md); the rest-field gate keeps out
+        a magnet that came since the rest."""
+        r = self._rest_mag
+        if self._rest:
+            if self._mag_ref_norm > 0.0 and (self._mag_disturbed or self._mag_ignored):
+                return                               # a magnet that came since is no rest field
+            r[0] += m[0]
+            r[1] += m[1]
+            r[2] += m[2]
+            r[3] += 1.0
+            hi.set_rest_field((r[0] / r[3], r[1] / r[3], r[2] / r[3]))
+            return
+        if r[3]:
+            r[0] = r[1] = r[2] = r[3] = 0.0
+        if not (self._mag_disturbed or self._mag_ignored):
+            hi.add(m, dt)
+            return
+        ref = self._mag_ref_norm
+        if hi.rest_field is not None and ref > 0.0 and abs(norm - ref) <= self.settings.hard_iron_feed_frac * ref:
+            hi.add(m, dt)
 
     def _carry_heading(self, offset: Vec3, ex: float, ey: float) -> None:
         """The hard-iron offset moved: move δ to where its low-pass would settle with the new

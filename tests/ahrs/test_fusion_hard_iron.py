@@ -127,3 +127,16 @@ def test_a_true_offset_is_taken_only_after_the_confirmation_time():
     early = _feed(HardIronEstimator(confirm_s=1.0), (0.02, -0.025, 0.01), axes=(0, 1, 2), seconds=15.0)
     late = _feed(HardIronEstimator(confirm_s=10.0), (0.02, -0.025, 0.01), axes=(0, 1, 2), seconds=15.0)
     assert early.accepted > 0 and late.accepted == 0
+
+
+def test_the_field_held_at_the_last_rest_must_lie_on_the_fit_s_sphere():
+    offset = (0.02, -0.025, 0.03)                                # |B - h| is 7.6 % short of |B|
+    at_rest = tuple(FIELD_NED[i] + offset[i] for i in range(3))             # the board at rest, level
+    est = HardIronEstimator()
+    est.set_rest_field(at_rest)
+    _feed(est, offset, axes=(0, 1, 2))
+    assert est.offset == pytest.approx(offset, abs=0.004) and est.rest_dev < 0.01
+    est = HardIronEstimator()
+    est.set_rest_field(FIELD_NED)                                # the rest did not have this offset
+    _feed(est, offset, axes=(0, 1, 2))
+    assert est.accepted == 0 and est.rest_dev > 0.05
