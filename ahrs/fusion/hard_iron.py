@@ -10,8 +10,8 @@ The estimate is trusted only where the rotations cover it: the spread of the sam
 eigenvalues of their covariance over r²) must reach `coverage` along a direction before h moves
 along it, so turns about one axis (a vehicle, a board on a table) learn the two horizontal
 components and leave the third alone. It is bounded (|h| <= `max_frac`·r), it moves towards the
-fit with time constant `follow_s` (no heading jumps), and the filter feeds it only fields it did
-not reject (within half the reference norm, quaternion.py `_feed_hard_iron`), never at rest.
+fit with time constant `follow_s` (no heading jumps), and the filter feeds it only a moving board's
+fields near the reference norm (quaternion.py `_feed_hard_iron`), never a rest's.
 
 Two more gates keep it from learning what is not a hard iron. A field gradient the board moves
 through, a soft-iron or scale error, or a field that changes with position all move the samples
@@ -79,7 +79,7 @@ class HardIronEstimator:
         self.rest_field = m
 
     def add(self, m: Vec3, dt_s: float) -> None:
-        """One raw sample, taken `dt_s` after the previous one, of a field the filter did not reject."""
+        """One raw sample of a moving board's field, taken `dt_s` after the previous one."""
         if dt_s <= 0.0:
             return
         f = math.exp(-dt_s / self.tau_s)
