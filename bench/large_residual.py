@@ -22,15 +22,15 @@ def run(rest_s: float, offset_ut, **settings):
     m = _motion(rest_s)
     rec = simulate(m, m.period_s - 0.1, SensorModel(), seed=1)
     f = make_filter("quaternion", **settings)
-    err, rejected, n_mag = 0.0, 0, 0
-    for (t, g, a, mag), q in zip(rec.rows, rec.truth):
+    rejected, n_mag = 0, 0
+    for t, g, a, mag in rec.rows:
         if mag is not None:
             mag = tuple(mag[i] + offset_ut[i] for i in range(3))
             n_mag += 1
         f.update(t, g, a, mag)
         if mag is not None:
             rejected += f.mag_disturbed
-        err = abs(heading_error_deg(f.estimate().q_ned_sensor, q))
+    err = abs(heading_error_deg(f.estimate().q_ned_sensor, rec.truth[-1]))
     return f.mag_offset, err, rejected / n_mag
 
 

@@ -529,9 +529,9 @@ class QuaternionFilter:
             self._feed_hard_iron(hi, m, norm, dt)
 
     def _feed_hard_iron(self, hi: HardIronEstimator, m: Vec3, norm: float, dt: float) -> None:
-        """At rest the raw field's mean over this rest becomes the estimator's rest field (one
-        orientation adds weight, not spread, so it is not fed), unless the field is rejected against
-        a reference (a magnet brought close is no rest field). Moving, the undisturbed fields teach
+        """The raw field's mean over a rest becomes the estimator's rest field when the rest ends
+        (one orientation adds weight, not spread, so it is not fed); fields rejected against a
+        reference do not count (a magnet brought close is no rest field). Moving, the undisturbed fields teach
         the offset, and so do fields the norm/dip test marked disturbed that stay within
         hard_iron_feed_frac of the reference norm, once a rest field is known: an offset of 6 µT or
         more moves |m| out of the test's 10 % as the board turns, which would leave the estimator
@@ -539,15 +539,14 @@ class QuaternionFilter:
         a magnet that came since the rest."""
         r = self._rest_mag
         if self._rest:
-            if self._mag_ref_norm > 0.0 and (self._mag_disturbed or self._mag_ignored):
-                return                               # a magnet that came since is no rest field
-            r[0] += m[0]
-            r[1] += m[1]
-            r[2] += m[2]
-            r[3] += 1.0
-            hi.set_rest_field((r[0] / r[3], r[1] / r[3], r[2] / r[3]))
+            if not (self._mag_ref_norm > 0.0 and (self._mag_disturbed or self._mag_ignored)):
+                r[0] += m[0]                         # (a magnet that came since is no rest field)
+                r[1] += m[1]
+                r[2] += m[2]
+                r[3] += 1.0
             return
-        if r[3]:
+        if r[3]:                                     # the rest just ended: its mean is the rest field
+            hi.set_rest_field((r[0] / r[3], r[1] / r[3], r[2] / r[3]))
             r[0] = r[1] = r[2] = r[3] = 0.0
         if not (self._mag_disturbed or self._mag_ignored):
             hi.add(m, dt)
