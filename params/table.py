@@ -201,6 +201,13 @@ TABLE: tuple[ParamSpec, ...] = (
                       "fits in a row that agree (a gradient's fit moves with the path), on whose sphere the field of "
                       "the last rest lies (a magnet that came since is not), bounded, never from a rejected field; "
                       "SENSOR_OFFSETS reports it); 0 off")),
+    # -- a magnet fixed to the board for a while (issue 18; ahrs/fusion/attached_magnet.py) ------------- 54
+    *_group("filter",
+            ParamSpec("AHRS_QF_MAG_ATT", I, 1, 0, 1, "", "quaternion filter: 1 while the field is rejected and "
+                      "the board turns, fit the offset of a magnet fixed to the board (a sphere of the reference "
+                      "field's radius, by the hard-iron gates) and take the heading from the field minus it, "
+                      "until the field as it is passes the disturbance test again; 0 off (gyro-only heading "
+                      "while rejected)")),
 )
 
 BY_NAME: dict[str, ParamSpec] = {spec.name: spec for spec in TABLE}

@@ -73,6 +73,7 @@ class HardIronEstimator:
         self._last_fit: np.ndarray | None = None     # the previous solve's fit, if it passed the gates
         self.rest_field: Vec3 | None = None          # the raw field at the last rest (set_rest_field)
         self.rest_dev = 0.0                          # | |rest field - h| - r | / r at the last solve
+        self.radius = 0.0                            # the sphere's radius r of the last fit taken
 
     def set_rest_field(self, m: Vec3) -> None:
         """The raw field the board held at its last rest (one orientation: weight, not spread)."""
@@ -160,4 +161,5 @@ class HardIronEstimator:
         if norm > self.max_frac * r:                 # bounded: a larger offset is not a residual
             h = h * (self.max_frac * r / norm)
         self._target = h
+        self.radius = r
         self.accepted += 1

@@ -18,7 +18,9 @@ simplified where noted). The orientation is split in three parts,
   (gyro-only heading) for up to `mag_reject_max_s`; a new, consistent field is accepted after
   `mag_new_s` of rotation (VQF's disturbance rejection). Beyond VQF, the first reference may
   also be learned during a rest (`mag_ref_at_rest`), where the heading starts from that field
-  anyway.
+  anyway. While the field is rejected and the board turns, a magnet fixed to the board is fitted
+  as an offset of its own (`attached_magnet.py`, `mag_attached`): the field minus it sets the
+  heading where it passes the norm/dip test, until the field as it is passes again.
 
 Gyro bias (VQF's rest and motion bias estimation, a least-mean-squares step in place of its
 Kalman filter): at rest (gyro and accelerometer close to their low-passed values for
@@ -44,6 +46,7 @@ from dataclasses import dataclass
 
 from ..types import Estimate, Quat, Vec3
 from .guard import SampleGuard
+from .attached_magnet import AttachedMagnet
 from .hard_iron import HardIronEstimator
 
 SQRT2 = math.sqrt(2.0)
@@ -88,6 +91,8 @@ class QuaternionSettings:
     hard_iron_still_frac: float = 0.06    # ... each fit within this × its size of the one before
     hard_iron_rest_tol: float = 0.05      # ... the last rest's field on its sphere, within this × r
     hard_iron_feed_frac: float = 0.5      # fields marked disturbed within this × the reference norm feed it
+    mag_attached: bool = True             # learn a magnet fixed to the board while it is there (attached_magnet.py)
+    mag_attached_tau_s: float = 20.0      # its least-squares window
 
     def __post_init__(self):
         for name in ("tau_accel_s", "tau_mag_s", "rest_tau_s", "mag_ref_tau_s", "max_dt_s", "rest_commit_s"):
@@ -132,6 +137,11 @@ class QuaternionFilter:
             min_explained=s.hard_iron_min_explained, min_frac=s.hard_iron_min_frac,
             confirm_s=s.hard_iron_confirm_s, still_frac=s.hard_iron_still_frac,
             rest_tol=s.hard_iron_rest_tol) if s.hard_iron else None
+        self._am = AttachedMagnet(
+            s.mag_attached_tau_s, norm_th=s.mag_norm_th, coverage=s.hard_iron_coverage,
+            min_explained=s.hard_iron_min_explained, min_frac=s.hard_iron_min_frac,
+            confirm_s=s.hard_iron_confirm_s, still_frac=s.hard_iron_still_frac) \
+            if s.mag_attached and s.mag_rejection else None
         self.reset()
 
     def set_delay(self, delay_s: float) -> None:
@@ -163,6 +173,9 @@ class QuaternionFilter:
         self._guard.reset()
         if self._hi is not None:
             self._hi.reset()
+        if self._am is not None:
+            self._am.reset()
+        self._mag_comp = False                       # the heading uses the field minus an attached magnet
         # accelerometer low-pass in I: growing-window mean until tau, then Butterworth (DF2T)
         self._acc_n = 0
         self._acc_init_s = 0.0
@@ -234,6 +247,8 @@ class QuaternionFilter:
             self._rest_mag = [0.0, 0.0, 0.0, 0.0]
             if self._hi is not None:
                 self._hi.reset()
+            if self._am is not None:
+                self._am.reset()
 
     # ---- update -------------------------------------------------------------------------------
     def update(self, t_s: float, gyro_rad_s: Vec3 | None, accel_m_s2: Vec3 | None,
@@ -498,10 +513,16 @@ class QuaternionFilter:
             self._k_cur = _gain(s.mag_current_tau_s, dt) if s.mag_current_tau_s > 0 else 1.0
         k = self._k_mag
         self._mag_ignored = False
+        comp = self._attached_field(mx, my, mz, (w, x, y, z)) if self._am is not None else None
+        self._mag_comp = comp is not None
         if s.mag_rejection and dt > 0.0:
             k = self._mag_disturbance(dt, norm, dip, k)
+        if self._am is not None and dt > 0.0:
+            self._track_attached((mx, my, mz), dt)
         if hi is not None and hi.offset != self._hi_used:
             self._carry_heading(hi.offset, ex, ey)
+        if self._mag_comp:                       # the field minus the attached magnet sets the heading
+            ex, ey = comp
         # heading disagreement: the field's horizontal direction in E' should be north (δ = -ψ)
         dis = -math.atan2(ey, ex) - self._delta
         if dis > math.pi:
@@ -525,8 +546,39 @@ class QuaternionFilter:
             d += TWO_PI
         self._delta = d
         self._cd, self._sd = math.cos(0.5 * d), math.sin(0.5 * d)
-        if hi is not None and dt > 0.0:
+        if hi is not None and dt > 0.0 and not self._mag_comp:
             self._feed_hard_iron(hi, m, norm, dt)
+
+    def _attached_field(self, mx: float, my: float, mz: float, q: Quat) -> tuple[float, float] | None:
+        """The field minus the engaged attached-magnet offset, in E' (x, y), when it passes the
+        norm/dip test against the reference itself; None otherwise (attached_magnet.py)."""
+        s = self.settings
+        ref = self._mag_ref_norm
+        d = self._am.offset(ref) if ref > 0.0 else None
+        if d is None:
+            return None
+        mx, my, mz = mx - d[0], my - d[1], mz - d[2]
+        norm = math.sqrt(mx * mx + my * my + mz * mz)
+        if not abs(norm - ref) < s.mag_norm_th * ref:
+            return None
+        w, x, y, z = q
+        tx = 2.0 * (y * mz - z * my)
+        ty = 2.0 * (z * mx - x * mz)
+        tz = 2.0 * (x * my - y * mx)
+        ez = mz + w * tz + (x * ty - y * tx)
+        if not abs(math.asin(max(-1.0, min(1.0, ez / norm))) - self._mag_ref_dip) < s.mag_dip_th_rad:
+            return None
+        return mx + w * tx + (y * tz - z * ty), my + w * ty + (z * tx - x * tz)
+
+    def _track_attached(self, m: Vec3, dt: float) -> None:
+        """Feed the attached-magnet fit with the rejected fields of the moving board; drop it when
+        the field as it is passes the test again and the compensated one does not."""
+        am = self._am
+        if self._mag_disturbed and self._mag_ref_norm > 0.0:
+            if not self._rest:
+                am.add(m, dt)
+        elif not self._mag_comp:
+            am.reset()
 
     def _feed_hard_iron(self, hi: HardIronEstimator, m: Vec3, norm: float, dt: float) -> None:
         """The raw field's mean over a rest becomes the estimator's rest field when the rest ends
@@ -619,7 +671,7 @@ class QuaternionFilter:
         else:
             self._mag_cand_t_s = 0.0
             self._mag_cand_norm, self._mag_cand_dip = cn, cd
-        if self._mag_disturbed:
+        if self._mag_disturbed and not self._mag_comp:
             if self._mag_reject_t_s <= s.mag_reject_max_s:
                 self._mag_reject_t_s += dt
                 self._mag_ignored = True
@@ -666,6 +718,13 @@ class QuaternionFilter:
     def mag_offset(self) -> Vec3:
         """The residual hard iron learned on line (magnetometer units, sensor frame; 0 when off)."""
         return self._hi.offset if self._hi is not None else (0.0, 0.0, 0.0)
+
+    @property
+    def attached_offset(self) -> Vec3 | None:
+        """The offset of a magnet fixed to the board, while it is engaged (attached_magnet.py)."""
+        if self._am is None or not self._mag_ref_norm > 0.0:
+            return None
+        return self._am.offset(self._mag_ref_norm)
 
     @property
     def at_rest(self) -> bool:

@@ -31,9 +31,10 @@ GYRO_TH_OFF, GYRO_TH_ON, GYRO_TH_PAPER_ONLY = 0, 1, 2
 PAPER_PARAMS = {"p1": "AHRS_CF_P1", "p1_azimuth": "AHRS_CF_P1_AZ", "tilt_compensation": "AHRS_CF_TILT"}
 QUATERNION_PARAMS = {"tau_accel_s": "AHRS_QF_TAU_ACC", "tau_mag_s": "AHRS_QF_TAU_MAG",
                      "tau_bias_s": "AHRS_QF_TAU_BIAS", "bias_max_rad_s": "AHRS_QF_BIAS_MAX",
-                     "mag_rejection": "AHRS_QF_MAG_REJ", "hard_iron": "AHRS_QF_HI_LEARN"}
+                     "mag_rejection": "AHRS_QF_MAG_REJ", "hard_iron": "AHRS_QF_HI_LEARN",
+                     "mag_attached": "AHRS_QF_MAG_ATT"}
 FILTER_PARAMS = {"paper": PAPER_PARAMS, "quaternion": QUATERNION_PARAMS}
-BOOL_FIELDS = {"tilt_compensation", "mag_rejection", "drift_threshold", "hard_iron"}
+BOOL_FIELDS = {"tilt_compensation", "mag_rejection", "drift_threshold", "hard_iron", "mag_attached"}
 
 ACC_OFFDIAG = ("XY", "XZ", "YX", "YZ", "ZX", "ZY")
 
