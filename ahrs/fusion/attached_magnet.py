@@ -30,9 +30,10 @@ class AttachedMagnet:
                  min_explained: float = 0.5, min_frac: float = 0.05, confirm_s: float = 3.0,
                  still_frac: float = 0.06, min_span_s: float = 5.0):
         self.norm_th = norm_th
-        self._fit = HardIronEstimator(tau_s, coverage=coverage, max_frac=math.inf, follow_s=1.0,
+        self._fit = HardIronEstimator(tau_s, coverage=coverage, max_frac=math.inf, follow_s=0.0,
                                       min_span_s=min_span_s, min_explained=min_explained, min_frac=min_frac,
-                                      confirm_s=confirm_s, still_frac=still_frac, rest_tol=math.inf)
+                                      confirm_s=confirm_s, still_frac=still_frac, rest_tol=math.inf,
+                                      min_observable=3)
         self._fed = False
 
     def reset(self) -> None:

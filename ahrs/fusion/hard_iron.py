@@ -53,11 +53,12 @@ class HardIronEstimator:
     def __init__(self, tau_s: float = 60.0, solve_s: float = 1.0, coverage: float = 0.03,
                  max_frac: float = 0.25, follow_s: float = 5.0, min_span_s: float = 10.0,
                  min_explained: float = 0.5, min_frac: float = 0.05, confirm_s: float = 3.0,
-                 still_frac: float = 0.06, rest_tol: float = 0.05):
+                 still_frac: float = 0.06, rest_tol: float = 0.05, min_observable: int = 1):
         self.tau_s, self.solve_s, self.coverage = tau_s, solve_s, coverage
         self.max_frac, self.follow_s, self.min_span_s = max_frac, follow_s, min_span_s
         self.min_explained, self.min_frac = min_explained, min_frac
         self.confirm_s, self.still_frac, self.rest_tol = confirm_s, still_frac, rest_tol
+        self.min_observable = min_observable         # fewer covered directions: no fit is taken
         self.reset()
 
     def reset(self) -> None:
@@ -95,10 +96,12 @@ class HardIronEstimator:
         if self._since_solve_s >= self.solve_s:
             self._since_solve_s = 0.0
             self._solve()
+        o, t = self.offset, self._target
         if self.follow_s > 0.0:
             k = 1.0 - math.exp(-dt_s / self.follow_s)
-            o, t = self.offset, self._target
             self.offset = (o[0] + k * (t[0] - o[0]), o[1] + k * (t[1] - o[1]), o[2] + k * (t[2] - o[2]))
+        else:                                        # 0: the fit is used as it is taken
+            self.offset = (float(t[0]), float(t[1]), float(t[2]))
 
     def _solve(self) -> None:
         n, sx, sy, sz, sxx, syy, szz, sxy, sxz, syz, sq, sxq, syq, szq, sqq = self._s
@@ -113,7 +116,9 @@ class HardIronEstimator:
         w, v = np.linalg.eigh(cov / r2)
         obs = v[:, w >= self.coverage]
         self.observable = obs.shape[1]
-        if self.observable == 0:
+        if self.observable < max(self.min_observable, 1):
+            self._confirmed_s = 0.0
+            self._last_fit = None
             return
         # least squares in (u, c) with h = target + obs·u: rows 2·mᵀ(target + obs·u) + c = |m|²
         a_m = np.array([[sxx, sxy, sxz], [sxy, syy, syz], [sxz, syz, szz]])       # Σ m mᵀ

@@ -195,6 +195,7 @@ class Service:
         self._empty_polls = 0
         self._next_health_s = self.t_boot_s
         self._health_known = False
+        self._attached = False                      # an attached magnet's offset engaged (attached_magnet.py)
         self._busy_s = 0.0
         self._load_window = (self.t_boot_s, 0.0)    # (start, busy at start)
         self._load_permille = 0
@@ -372,6 +373,16 @@ class Service:
                 self.send_statustext("Heading from the compass again" if on else
                                      "Heading from the gyro alone: magnetic disturbance or compass not "
                                      "calibrated", M.MAV_SEVERITY_NOTICE)
+        offset = getattr(self.sampler.filter, "attached_offset", None)
+        if (offset is not None) != self._attached:
+            self._attached = offset is not None
+            if offset is not None:                    # gauss -> mG, sensor frame
+                mg = ", ".join(f"{1000.0 * v:.0f}" for v in offset)
+                self.send_statustext(f"Magnet on the board ({mg} mG): heading from the field minus it",
+                                     M.MAV_SEVERITY_NOTICE)
+            else:
+                self.send_statustext("Magnet off the board: heading from the field as it is",
+                                     M.MAV_SEVERITY_NOTICE)
 
     # -- sending -------------------------------------------------------------------------------
     def _count(self, name: str) -> None:
