@@ -26,34 +26,64 @@ from .hard_iron import HardIronEstimator
 
 
 class AttachedMagnet:
+    """The fit and its episode: it starts at the first rejected field and takes every field of the
+    moving board from then on (a magnet of 20 % of the field leaves |m| inside the norm test's 10 %
+    in part of the orientations, and a fit fed only the rest would see a band of its sphere). It ends
+    `end_s` after the last rejected field, or, once engaged, when for `leave_s` the field as it is
+    passes the test and the compensated one does not."""
+
     def __init__(self, tau_s: float = 20.0, norm_th: float = 0.1, coverage: float = 0.03,
                  min_explained: float = 0.5, min_frac: float = 0.05, confirm_s: float = 3.0,
-                 still_frac: float = 0.06, min_span_s: float = 5.0):
-        self.norm_th = norm_th
+                 still_frac: float = 0.06, min_span_s: float = 5.0, end_s: float = 10.0,
+                 leave_s: float = 1.0, rest_tol: float = 0.05):
+        self.norm_th, self.end_s, self.leave_s, self.rest_tol = norm_th, end_s, leave_s, rest_tol
         self._fit = HardIronEstimator(tau_s, coverage=coverage, max_frac=math.inf, follow_s=0.0,
                                       min_span_s=min_span_s, min_explained=min_explained, min_frac=min_frac,
                                       confirm_s=confirm_s, still_frac=still_frac, rest_tol=math.inf,
                                       min_observable=3)
-        self._fed = False
+        self.reset()
 
     def reset(self) -> None:
-        if self._fed:
-            self._fit.reset()
-            self._fed = False
+        self._fit.reset()
+        self._episode = False
+        self._quiet_s = 0.0                          # since the last rejected field
+        self._leave_s = 0.0                          # the field as it is passes, the compensated not
+
+    def offset(self, ref_norm: float, rest_field: Vec3 | None = None) -> Vec3 | None:
+        """The offset to remove, when a fit was taken whose sphere has the reference's radius and,
+        if the field of the last rest is known (`rest_field`, hard iron removed), leaves that field
+        off its sphere by more than `rest_tol`: an offset that was there at the rest is the
+        persistent hard iron's to learn (hard_iron.py's rest gate, its complement here)."""
+        fit = self._fit
+        if not (fit.accepted and abs(fit.radius - ref_norm) <= self.norm_th * ref_norm):
+            return None
+        d = fit.offset
+        if rest_field is not None:
+            dev = abs(math.dist(rest_field, d) - fit.radius) / fit.radius
+            if dev <= self.rest_tol:
+                return None
+        return d
 
     def add(self, m: Vec3, dt_s: float) -> None:
-        """A rejected field of the moving board (hard iron removed, filter units)."""
-        self._fit.add(m, dt_s)
-        self._fed = True
+        """A rejected field of the moving board."""
+        self.track(m, dt_s, rejected=True, moving=True, engaged=False, compensated=False)
 
-    def offset(self, ref_norm: float) -> Vec3 | None:
-        """The offset to remove, when a fit was taken whose sphere has the reference's radius."""
-        fit = self._fit
-        if fit.accepted and abs(fit.radius - ref_norm) <= self.norm_th * ref_norm:
-            return fit.offset
-        return None
+    def track(self, m: Vec3, dt_s: float, rejected: bool, moving: bool, engaged: bool, compensated: bool) -> None:
+        """One field sample (hard iron removed, filter units): `rejected` by the norm/dip test as it
+        is, the board `moving`, an offset `engaged`, the field minus it passing the test."""
+        if rejected:
+            self._episode, self._quiet_s = True, 0.0
+        elif not self._episode:
+            return
+        else:
+            self._quiet_s += dt_s
+        if moving:
+            self._fit.add(m, dt_s)
+        self._leave_s = self._leave_s + dt_s if engaged and not rejected and not compensated else 0.0
+        if self._leave_s >= self.leave_s or (not engaged and self._quiet_s >= self.end_s):
+            self.reset()
 
     @property
     def learned(self) -> bool:
-        """A fit was taken in this disturbance (whether or not its radius matched)."""
+        """A fit was taken in this episode (whether or not its radius matched)."""
         return self._fit.accepted > 0

@@ -140,7 +140,7 @@ class QuaternionFilter:
         self._am = AttachedMagnet(
             s.mag_attached_tau_s, norm_th=s.mag_norm_th, coverage=s.hard_iron_coverage,
             min_explained=s.hard_iron_min_explained, min_frac=s.hard_iron_min_frac,
-            confirm_s=s.hard_iron_confirm_s, still_frac=s.hard_iron_still_frac) \
+            confirm_s=s.hard_iron_confirm_s, still_frac=s.hard_iron_still_frac, rest_tol=s.hard_iron_rest_tol) \
             if s.mag_attached and s.mag_rejection else None
         self.reset()
 
@@ -176,6 +176,7 @@ class QuaternionFilter:
         if self._am is not None:
             self._am.reset()
         self._mag_comp = False                       # the heading uses the field minus an attached magnet
+        self._mag_engaged = False                    # an attached magnet's offset is engaged
         # accelerometer low-pass in I: growing-window mean until tau, then Butterworth (DF2T)
         self._acc_n = 0
         self._acc_init_s = 0.0
@@ -514,13 +515,15 @@ class QuaternionFilter:
         k = self._k_mag
         self._mag_ignored = False
         comp = self._attached_field(mx, my, mz, (w, x, y, z)) if self._am is not None else None
-        self._mag_comp = comp is not None
+        self._mag_comp = comp is not None           # (_attached_field sets _mag_engaged)
         if s.mag_rejection and dt > 0.0:
             k = self._mag_disturbance(dt, norm, dip, k)
         if self._am is not None and dt > 0.0:
             self._track_attached((mx, my, mz), dt)
         if hi is not None and hi.offset != self._hi_used:
             self._carry_heading(hi.offset, ex, ey)
+            if self._am is not None:             # its fields were taken with the old offset removed
+                self._am.reset()
         if self._mag_comp:                       # the field minus the attached magnet sets the heading
             ex, ey = comp
         # heading disagreement: the field's horizontal direction in E' should be north (δ = -ψ)
@@ -546,7 +549,7 @@ class QuaternionFilter:
             d += TWO_PI
         self._delta = d
         self._cd, self._sd = math.cos(0.5 * d), math.sin(0.5 * d)
-        if hi is not None and dt > 0.0 and not self._mag_comp:
+        if hi is not None and dt > 0.0 and not self._mag_engaged:
             self._feed_hard_iron(hi, m, norm, dt)
 
     def _attached_field(self, mx: float, my: float, mz: float, q: Quat) -> tuple[float, float] | None:
@@ -554,7 +557,8 @@ class QuaternionFilter:
         norm/dip test against the reference itself; None otherwise (attached_magnet.py)."""
         s = self.settings
         ref = self._mag_ref_norm
-        d = self._am.offset(ref) if ref > 0.0 else None
+        d = self._am.offset(ref, self._rest_field_c()) if ref > 0.0 else None
+        self._mag_engaged = d is not None
         if d is None:
             return None
         mx, my, mz = mx - d[0], my - d[1], mz - d[2]
@@ -570,15 +574,20 @@ class QuaternionFilter:
             return None
         return mx + w * tx + (y * tz - z * ty), my + w * ty + (z * tx - x * tz)
 
+    def _rest_field_c(self) -> Vec3 | None:
+        """The field of the last rest with the persistent hard iron removed, if one is known."""
+        hi = self._hi
+        if hi is None or hi.rest_field is None:
+            return None
+        r, o = hi.rest_field, hi.offset
+        return (r[0] - o[0], r[1] - o[1], r[2] - o[2])
+
     def _track_attached(self, m: Vec3, dt: float) -> None:
-        """Feed the attached-magnet fit with the rejected fields of the moving board; drop it when
-        the field as it is passes the test again and the compensated one does not."""
-        am = self._am
-        if self._mag_disturbed and self._mag_ref_norm > 0.0:
-            if not self._rest:
-                am.add(m, dt)
-        elif not self._mag_comp:
-            am.reset()
+        """The attached-magnet fit's episode: from the first field rejected against a reference on,
+        the moving board's fields feed it (attached_magnet.py)."""
+        if self._mag_ref_norm > 0.0:
+            self._am.track(m, dt, rejected=self._mag_disturbed, moving=not self._rest,
+                           engaged=self._mag_engaged, compensated=self._mag_comp)
 
     def _feed_hard_iron(self, hi: HardIronEstimator, m: Vec3, norm: float, dt: float) -> None:
         """The raw field's mean over a rest becomes the estimator's rest field when the rest ends
@@ -724,7 +733,7 @@ class QuaternionFilter:
         """The offset of a magnet fixed to the board, while it is engaged (attached_magnet.py)."""
         if self._am is None or not self._mag_ref_norm > 0.0:
             return None
-        return self._am.offset(self._mag_ref_norm)
+        return self._am.offset(self._mag_ref_norm, self._rest_field_c())
 
     @property
     def at_rest(self) -> bool:

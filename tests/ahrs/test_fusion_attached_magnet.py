@@ -110,3 +110,35 @@ def test_a_gradient_the_board_moves_through_is_never_engaged(amp, axes):
     sweep = lambda t: 1.0 + amp * math.sin(0.08 * t)                      # noqa: E731
     am = _feed_field(AttachedMagnet(), axes=axes, strength=sweep)
     assert am.offset(math.hypot(*FIELD_NED)) is None
+
+
+def test_an_offset_that_was_there_at_the_rest_is_left_to_the_hard_iron_estimate():
+    # 8.4 µT of residual hard iron from the start: turning moves |m| out of the norm test, so the
+    # attached fit runs too; the offset is the persistent estimate's (hard_iron.py: its longer
+    # window, the heading carry), which an engaged attached fit would starve. (On BROAD 05 through
+    # a v1 board, seed 1, the attached fit won that race until the rest field decided: 3.78° for 3.23°.)
+    from .test_fusion_hard_iron_filter import _motion as hard_iron_motion
+    big = (6.0, -5.0, 3.0)
+    m = hard_iron_motion(3.0)
+    rec = simulate(m, m.period_s - 0.1, SensorModel(), seed=1)
+    f = make_filter("quaternion")
+    engaged = 0
+    for t, g, a, mag in rec.rows:
+        if mag is not None:
+            mag = tuple(mag[i] + big[i] for i in range(3))
+        f.update(t, g, a, mag)
+        engaged += f.attached_offset is not None
+    assert engaged == 0
+    assert f.mag_offset == pytest.approx(big, abs=0.3)
+
+
+def test_the_rest_field_decides_between_a_magnet_that_came_and_a_hard_iron_that_was_there():
+    am = AttachedMagnet()
+    center = (2.0, -1.0, 12.0)
+    for m in _sphere(center, 45.0):
+        am.add(m, 0.01)
+    on_sphere = (center[0], center[1], center[2] + 45.0)          # the rest had the offset too
+    before = (0.0, 0.0, 45.0)                                     # the rest had no offset
+    assert am.offset(45.0, on_sphere) is None
+    assert am.offset(45.0, before) == pytest.approx(center, abs=0.05)
+    assert am.offset(45.0) == pytest.approx(center, abs=0.05)     # no rest seen yet

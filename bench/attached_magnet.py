@@ -1,0 +1,42 @@
+"""A magnet fixed to the board for a while, of several strengths, through the synthetic script of
+tests/ahrs/test_fusion_attached_magnet.py (a 1 % gyro scale error, the magnet on from 20 s to 84 s):
+when its offset is engaged, what is learned, and the heading error over the magnet's last 10 s,
+against AHRS_QF_MAG_ATT 0 (bench/BOARD.md, session 6).
+
+    python bench/attached_magnet.py [--fracs 0.05,0.1,0.2,0.3,0.6,1.0]
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from tests.ahrs.test_fusion_attached_magnet import MAGNET_UT, OFF_S, ON_S, _run   # noqa: E402
+from tests.ahrs.test_fusion_support import FIELD_NED_UT                            # noqa: E402
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--fracs", default="0.05,0.1,0.2,0.3,0.6,1.0", help="magnet strength / the field's")
+    args = p.parse_args()
+    field_ut = math.hypot(*FIELD_NED_UT)
+    unit = tuple(v / math.hypot(*MAGNET_UT) for v in MAGNET_UT)
+    late = lambda rows: max(e for t, e, _ in rows if OFF_S - 10.0 <= t < OFF_S)    # noqa: E731
+    after = lambda rows: max(e for t, e, _ in rows if t > OFF_S + 5.0)              # noqa: E731
+    print("magnet µT (of field) | engaged at s | offset learned µT        | late err | off: late err | after")
+    for frac in (float(x) for x in args.fracs.split(",")):
+        magnet = tuple(frac * field_ut * u for u in unit)
+        on, _ = _run(magnet_ut=magnet)
+        off, _ = _run(magnet_ut=magnet, mag_attached=False)
+        engaged = [t for t, _, d in on if d is not None and ON_S <= t < OFF_S]
+        last = next((d for t, _, d in reversed(on) if d is not None and t < OFF_S), None)
+        learned = "(" + ", ".join(f"{x:5.1f}" for x in last) + ")" if last else "nothing"
+        print(f"{math.hypot(*magnet):6.1f} ({frac:4.0%})        | {engaged[0] - ON_S if engaged else math.nan:12.1f} | "
+              f"{learned:24s} | {late(on):7.2f}° | {late(off):12.2f}° | {after(on):4.2f}° / {after(off):4.2f}°")
+
+
+if __name__ == "__main__":
+    main()
