@@ -1,21 +1,27 @@
 """A magnet fixed to the board for a while: its offset learned while it is there, dropped when it goes.
 
 A magnet or a piece of steel fixed to the board (a phone, a tool, a battery; BROAD trial 34, a
-magnet 3 cm from the IMU) adds a constant offset d in the sensor frame, as a hard iron does: as
-the board turns, the field stays on a sphere |m - d| = |e| of the earth field's strength around
-it. The norm/dip test rejects such a field (as VQF's does), so the heading runs on the gyro alone
-for as long as the magnet stays: on the board replays of 34 that is 55 s and 6° of drift.
+magnet 3 cm from the IMU, 13 µT or 30 % of the field) adds a constant offset d in the sensor frame,
+as a hard iron does: as the board turns, the field stays on a sphere |m - d| = |e| of the earth
+field's strength around it. The norm/dip test rejects such a field (as VQF's does), so the heading
+runs on the gyro alone for as long as the magnet stays: on the board replays of 34 that is 55 s
+and about 6° of drift.
 
-While the field is rejected and the board moves, its samples feed a sphere fit of their own
-(`hard_iron.HardIronEstimator` over a short window, with its gates: rotation coverage, variance
-explained, a fit that stands still). A fit is engaged only when its sphere has the radius of the
-reference field (within the norm test's threshold): a body-fixed offset leaves the earth field's
-strength unchanged, where a magnet in the room or a field gradient does not. The field minus
-the engaged offset sets the heading where it passes the norm/dip test itself.
+From the first rejected field on, the moving board's fields feed a sphere fit of their own
+(`hard_iron.HardIronEstimator` over a 20 s window, with its gates: rotation coverage, here in all
+three directions, variance explained, a fit that stands still). A fit is engaged only
+- when its sphere has the radius of the reference field (within the norm test's threshold): a
+  body-fixed offset leaves the earth field's strength unchanged, a field gradient does not, and a
+  magnet in the room puts the fields on a sphere about zero (no offset);
+- and when the field of the last rest lies off its sphere (by more than `rest_tol`): the magnet
+  came since. An offset that was there at the rest is the residual hard iron, which the
+  persistent estimate learns (hard_iron.py's rest gate, of which this is the complement).
+The field minus the engaged offset sets the heading where it passes the norm/dip test itself.
 
-The fit is dropped when the field as it is passes the test again and the compensated one does
-not (the magnet went), and it starts over at the next disturbance. It never reaches the
-persistent hard-iron estimate, which is the calibration's residual (hard_iron.py).
+The fit is dropped when for `leave_s` the field as it is passes the test and the compensated one
+does not (the magnet went), `end_s` after the last rejected field if nothing was engaged, and
+whenever the persistent hard-iron estimate moves (its fields were taken with the old one removed).
+It never reaches the persistent estimate, and an engaged one keeps its fields from it.
 """
 from __future__ import annotations
 
