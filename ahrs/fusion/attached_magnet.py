@@ -21,7 +21,9 @@ The field minus the engaged offset sets the heading where it passes the norm/dip
 The fit is dropped when for `leave_s` the field as it is passes the test and the compensated one
 does not (the magnet went), `end_s` after the last rejected field if nothing was engaged, and
 whenever the persistent hard-iron estimate moves (its fields were taken with the old one removed).
-It never reaches the persistent estimate, and an engaged one keeps its fields from it.
+It never reaches the persistent estimate: an engaged fit keeps the field from it, and when one is
+engaged the persistent estimate's window starts over (it was fed the magnet's fields until then,
+and kept them, it learned a wrong offset once the magnet was gone).
 """
 from __future__ import annotations
 

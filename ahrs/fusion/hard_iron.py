@@ -76,6 +76,12 @@ class HardIronEstimator:
         self.rest_dev = 0.0                          # | |rest field - h| - r | / r at the last solve
         self.radius = 0.0                            # the sphere's radius r of the last fit taken
 
+    def forget_window(self) -> None:
+        """Drop the samples gathered so far and start the window over; the estimate in use stays."""
+        self._s = [0.0] * 15
+        self._span_s = self._since_solve_s = self._confirmed_s = 0.0
+        self._last_fit = None
+
     def set_rest_field(self, m: Vec3) -> None:
         """The raw field the board held at its last rest (one orientation: weight, not spread)."""
         self.rest_field = m

@@ -558,6 +558,8 @@ class QuaternionFilter:
         s = self.settings
         ref = self._mag_ref_norm
         d = self._am.offset(ref, self._rest_field_c()) if ref > 0.0 else None
+        if d is not None and not self._mag_engaged and self._hi is not None:
+            self._hi.forget_window()             # it was fed the magnet's fields until now
         self._mag_engaged = d is not None
         if d is None:
             return None

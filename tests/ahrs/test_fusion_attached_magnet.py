@@ -142,3 +142,19 @@ def test_the_rest_field_decides_between_a_magnet_that_came_and_a_hard_iron_that_
     assert am.offset(45.0, on_sphere) is None
     assert am.offset(45.0, before) == pytest.approx(center, abs=0.05)
     assert am.offset(45.0) == pytest.approx(center, abs=0.05)     # no rest seen yet
+
+
+def test_after_the_magnet_goes_the_hard_iron_that_was_there_is_learned_from_clean_fields():
+    # a residual hard iron from the start, the magnet on top of it from ON_S to OFF_S: the
+    # persistent estimate was fed the magnet's fields until the fit was engaged, so its window
+    # starts over then; kept, it learned (6.5, -5.5, -1.3) once the magnet was gone
+    residual = (3.0, -2.5, 1.5)
+    m = _motion()
+    rec = simulate(m, m.period_s - 0.1, SensorModel(), seed=3)
+    f = make_filter("quaternion")
+    for t, g, a, mag in rec.rows:
+        if mag is not None:
+            mag = tuple(mag[i] + residual[i] + (MAGNET_UT[i] if ON_S <= t < OFF_S else 0.0) for i in range(3))
+        f.update(t, g, a, mag)
+    assert f.attached_offset is None
+    assert f.mag_offset == pytest.approx(residual, abs=0.3)

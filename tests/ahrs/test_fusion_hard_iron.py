@@ -140,3 +140,12 @@ def test_the_field_held_at_the_last_rest_must_lie_on_the_fit_s_sphere():
     est.set_rest_field(FIELD_NED)                                # the rest did not have this offset
     _feed(est, offset, axes=(0, 1, 2))
     assert est.accepted == 0 and est.rest_dev > 0.05
+
+
+def test_forgetting_the_window_keeps_the_estimate_in_use():
+    est = _feed(HardIronEstimator(), (0.02, -0.025, 0.01), axes=(0, 1, 2), seconds=30.0)
+    est.forget_window()
+    _feed(est, (-0.02, 0.02, 0.015), axes=(0, 1, 2), seconds=5.0)   # under min_span_s of new data
+    assert est.offset == pytest.approx((0.02, -0.025, 0.01), abs=0.004)
+    _feed(est, (-0.02, 0.02, 0.015), axes=(0, 1, 2), seconds=30.0, seed=1)   # then only the new data count
+    assert est.offset == pytest.approx((-0.02, 0.02, 0.015), abs=0.004)
