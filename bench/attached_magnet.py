@@ -1,9 +1,12 @@
 """A magnet fixed to the board for a while, of several strengths, through the synthetic script of
 tests/ahrs/test_fusion_attached_magnet.py (a 1 % gyro scale error, the magnet on from 20 s to 84 s):
 when its offset is engaged, what is learned, and the heading error over the magnet's last 10 s,
-against AHRS_QF_MAG_ATT 0 (bench/BOARD.md, session 6).
+against AHRS_QF_MAG_ATT 0 (bench/BOARD.md, session 6). With --broad, BROAD 34 as recorded instead
+(needs ../shared): its magnet's offset, (-16, 4, 133) mG over 45.5-99 s (the field minus the optical
+truth's turn of the rest field), scaled by each of --scales, total RMSE with and without.
 
     python bench/attached_magnet.py [--fracs 0.05,0.1,0.2,0.3,0.6,1.0]
+    python bench/attached_magnet.py --broad [--scales 0.5,1,2,3]
 """
 from __future__ import annotations
 
@@ -14,14 +17,49 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+import numpy as np                                                               # noqa: E402
+
+from ahrs.fusion import make_filter                                              # noqa: E402
 from tests.ahrs.test_fusion_attached_magnet import MAGNET_UT, OFF_S, ON_S, _run   # noqa: E402
 from tests.ahrs.test_fusion_support import FIELD_NED_UT                            # noqa: E402
+
+
+BROAD34_MAGNET_GAUSS = np.array([-0.016, 0.004, 0.133])
+BROAD34_ON_S = (45.5, 99.0)
+
+
+def broad(scales) -> None:
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from broad_data import broad_score, recordings
+    tool = broad_score()
+    path = recordings("34")[0]
+    rec = tool.load_recordings(path.parent, [path.stem])[0]
+    t = rec["t"] - rec["t"][0]
+    on = (t >= BROAD34_ON_S[0]) & (t < BROAD34_ON_S[1])
+    print("magnet scale | total RMSE, AHRS_QF_MAG_ATT 1 | 0")
+    for k in scales:
+        mag = rec["mag"] / 100.0 + np.outer(on, (k - 1.0) * BROAD34_MAGNET_GAUSS)     # µT -> gauss
+        scores = []
+        for attached in (True, False):
+            f = make_filter("quaternion", mag_attached=attached)
+            out = []
+            for row in zip(rec["t"].tolist(), rec["gyr"].tolist(), rec["acc"].tolist(), mag.tolist()):
+                f.update(row[0], tuple(row[1]), tuple(row[2]), tuple(row[3]))
+                out.append(f.q_ned_sensor())
+            q = tool.quat_mult(tool.C_NED, np.array(out))
+            scores.append(tool.broad_rmse(q, rec["quat"], rec["movement"])["total"])
+        print(f"{k:12.2f} | {scores[0]:28.2f}° | {scores[1]:.2f}°")
 
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--fracs", default="0.05,0.1,0.2,0.3,0.6,1.0", help="magnet strength / the field's")
+    p.add_argument("--broad", action="store_true", help="BROAD 34 as recorded, its magnet scaled")
+    p.add_argument("--scales", default="0.5,1,2,3", help="with --broad: multiples of 34's magnet")
     args = p.parse_args()
+    if args.broad:
+        broad([float(x) for x in args.scales.split(",")])
+        return
     field_ut = math.hypot(*FIELD_NED_UT)
     unit = tuple(v / math.hypot(*MAGNET_UT) for v in MAGNET_UT)
     late = lambda rows: max(e for t, e, _ in rows if OFF_S - 10.0 <= t < OFF_S)    # noqa: E731
