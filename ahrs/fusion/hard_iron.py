@@ -102,12 +102,10 @@ class HardIronEstimator:
         if self._since_solve_s >= self.solve_s:
             self._since_solve_s = 0.0
             self._solve()
-        o, t = self.offset, self._target
         if self.follow_s > 0.0:
             k = 1.0 - math.exp(-dt_s / self.follow_s)
+            o, t = self.offset, self._target
             self.offset = (o[0] + k * (t[0] - o[0]), o[1] + k * (t[1] - o[1]), o[2] + k * (t[2] - o[2]))
-        else:                                        # 0: the fit is used as it is taken
-            self.offset = (float(t[0]), float(t[1]), float(t[2]))
 
     def _solve(self) -> None:
         n, sx, sy, sz, sxx, syy, szz, sxy, sxz, syz, sq, sxq, syq, szq, sqq = self._s
@@ -172,5 +170,7 @@ class HardIronEstimator:
         if norm > self.max_frac * r:                 # bounded: a larger offset is not a residual
             h = h * (self.max_frac * r / norm)
         self._target = h
+        if self.follow_s <= 0.0:                     # 0: the fit is used as it is taken
+            self.offset = (float(h[0]), float(h[1]), float(h[2]))
         self.radius = r
         self.accepted += 1

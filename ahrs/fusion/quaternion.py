@@ -44,6 +44,7 @@ import math
 from typing import Iterable
 from dataclasses import dataclass
 
+from .. import quat
 from ..types import Estimate, Quat, Vec3
 from .guard import SampleGuard
 from .attached_magnet import AttachedMagnet
@@ -514,8 +515,11 @@ class QuaternionFilter:
             self._k_cur = _gain(s.mag_current_tau_s, dt) if s.mag_current_tau_s > 0 else 1.0
         k = self._k_mag
         self._mag_ignored = False
-        comp = self._attached_field(mx, my, mz, (w, x, y, z)) if self._am is not None else None
-        self._mag_comp = comp is not None           # (_attached_field sets _mag_engaged)
+        comp = None
+        if self._am is not None:
+            d = self._engage_attached()
+            comp = self._attached_field((mx, my, mz), (w, x, y, z), d) if d is not None else None
+        self._mag_comp = comp is not None
         if s.mag_rejection and dt > 0.0:
             k = self._mag_disturbance(dt, norm, dip, k)
         if self._am is not None and dt > 0.0:
@@ -552,29 +556,28 @@ class QuaternionFilter:
         if hi is not None and dt > 0.0 and not self._mag_engaged:
             self._feed_hard_iron(hi, m, norm, dt)
 
-    def _attached_field(self, mx: float, my: float, mz: float, q: Quat) -> tuple[float, float] | None:
-        """The field minus the engaged attached-magnet offset, in E' (x, y), when it passes the
-        norm/dip test against the reference itself; None otherwise (attached_magnet.py)."""
+    def _engage_attached(self) -> Vec3 | None:
+        """The attached-magnet offset in use now, if any (attached_magnet.py); when one is engaged,
+        the hard-iron estimate's window starts over: it was fed the magnet's fields until now."""
+        d = self.attached_offset
+        if d is not None and not self._mag_engaged and self._hi is not None:
+            self._hi.forget_window()
+        self._mag_engaged = d is not None
+        return d
+
+    def _attached_field(self, m: Vec3, q: Quat, d: Vec3) -> tuple[float, float] | None:
+        """The field `m` minus the attached-magnet offset `d`, in E' (x, y), when it passes the
+        norm/dip test against the reference itself; None otherwise (only while one is engaged)."""
         s = self.settings
         ref = self._mag_ref_norm
-        d = self._am.offset(ref, self._rest_field_c()) if ref > 0.0 else None
-        if d is not None and not self._mag_engaged and self._hi is not None:
-            self._hi.forget_window()             # it was fed the magnet's fields until now
-        self._mag_engaged = d is not None
-        if d is None:
-            return None
-        mx, my, mz = mx - d[0], my - d[1], mz - d[2]
-        norm = math.sqrt(mx * mx + my * my + mz * mz)
+        c = (m[0] - d[0], m[1] - d[1], m[2] - d[2])
+        norm = math.sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2])
         if not abs(norm - ref) < s.mag_norm_th * ref:
             return None
-        w, x, y, z = q
-        tx = 2.0 * (y * mz - z * my)
-        ty = 2.0 * (z * mx - x * mz)
-        tz = 2.0 * (x * my - y * mx)
-        ez = mz + w * tz + (x * ty - y * tx)
+        ex, ey, ez = quat.rotate(q, c)
         if not abs(math.asin(max(-1.0, min(1.0, ez / norm))) - self._mag_ref_dip) < s.mag_dip_th_rad:
             return None
-        return mx + w * tx + (y * tz - z * ty), my + w * ty + (z * tx - x * tz)
+        return ex, ey
 
     def _rest_field_c(self) -> Vec3 | None:
         """The field of the last rest with the persistent hard iron removed, if one is known."""
